@@ -1,0 +1,72 @@
+use crate::CoreError;
+use serde::{Deserialize, Serialize};
+
+/// A uniform 1-D finite-volume grid on `[0, L]` (SPEC §1).
+///
+/// Cells are numbered `0..cells` in code (the article's `1..M`); cell `i` has centre
+/// `(i + 1/2) dx`. Face `f = 0..=cells` lies at `x = f dx`; face `f` separates cells `f-1`
+/// and `f`, and faces `0` and `cells` are the domain boundaries next to the reservoirs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// Number of cells `M`.
+    pub cells: usize,
+    /// Domain length `L`.
+    pub length: f64,
+}
+
+impl Grid {
+    /// A grid of `cells` cells over `[0, length]`.
+    ///
+    /// # Errors
+    /// [`CoreError::NoCells`] for `cells == 0`, [`CoreError::BadLength`] for a length that is
+    /// not positive and finite.
+    pub fn new(cells: usize, length: f64) -> Result<Self, CoreError> {
+        if cells == 0 {
+            return Err(CoreError::NoCells(cells));
+        }
+        if !(length.is_finite() && length > 0.0) {
+            return Err(CoreError::BadLength(length));
+        }
+        Ok(Self { cells, length })
+    }
+
+    /// Cell width `dx = L / M`.
+    pub fn dx(&self) -> f64 {
+        self.length / self.cells as f64
+    }
+
+    /// Centre of cell `i` (0-based): `(i + 1/2) dx`.
+    pub fn centre(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.dx()
+    }
+
+    /// The explicit scheme's stability bound `dt_max = dx^2 / (2 D)`.
+    pub fn dt_max(&self, diffusion: f64) -> f64 {
+        self.dx() * self.dx() / (2.0 * diffusion)
+    }
+
+    /// `lambda = D dt / dx^2`.
+    pub fn lambda(&self, diffusion: f64, dt: f64) -> f64 {
+        diffusion * dt / (self.dx() * self.dx())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_grids() {
+        assert_eq!(Grid::new(0, 1.0), Err(CoreError::NoCells(0)));
+        assert!(Grid::new(3, f64::NAN).is_err());
+        assert!(Grid::new(3, -1.0).is_err());
+    }
+
+    #[test]
+    fn geometry() {
+        let g = Grid::new(20, 1.0).unwrap();
+        assert!((g.centre(0) - 0.025).abs() < 1e-15);
+        assert!((g.dt_max(1.0) - 0.00125).abs() < 1e-15);
+        assert!((g.lambda(1.0, 0.00125 / 20.0) - 0.025).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,36 @@
+//! Shared vocabulary of the algorithm-refinement (AR) workspace.
+//!
+//! Everything the particle crate (`ar-particles`), the continuum crate (`ar-spde`), the
+//! coupler (`ar-coupling`) and the CLI have in common lives here, and nothing else:
+//!
+//! - [`Grid`]: the 1-D finite-volume grid of SPEC §1 (`M` cells of width `dx = L/M`);
+//! - [`Fill`]: the `poisson` / `rounded` rules that put particles into reservoir and
+//!   handshake cells;
+//! - [`ParticleMethod`], [`ContinuumMethod`], [`Edge`], [`Crossings`]: the narrow interfaces
+//!   through which the coupler drives any particle or continuum method over a block of cells;
+//! - [`stats`]: online means and full covariances, mergeable, with batch-means errors;
+//! - [`seed`]: the portable generator and the per-replica, per-component streams.
+//!
+//! # Example
+//!
+//! ```
+//! use ar_core::{Grid, Fill, seed};
+//! let grid = Grid::new(20, 1.0).unwrap();
+//! assert_eq!(grid.dx(), 0.05);
+//! let mut rng = seed::stream(7, 0, seed::Component::Particles);
+//! let n = Fill::Rounded.sample(12.3, &mut rng);
+//! assert!(n == 12 || n == 13);
+//! ```
+#![deny(missing_docs)]
+
+mod error;
+mod fill;
+mod grid;
+mod method;
+pub mod seed;
+pub mod stats;
+
+pub use error::CoreError;
+pub use fill::Fill;
+pub use grid::Grid;
+pub use method::{ContinuumMethod, Crossings, Edge, ParticleMethod};
