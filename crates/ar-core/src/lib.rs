@@ -29,6 +29,7 @@ mod grid;
 mod method;
 pub mod seed;
 pub mod stats;
+pub mod system;
 
 pub use error::CoreError;
 pub use fill::Fill;

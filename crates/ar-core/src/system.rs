@@ -1,0 +1,362 @@
+//! Validated descriptions of a whole system: what the CLI reads from a config, what the
+//! coupler builds a simulation from, and what `ar-theory` builds the exact moments from.
+//!
+//! Keeping one description in the shared crate lets the simulators and the theory agree on
+//! every parameter without depending on each other. [`DiffusionSystem::validate`] and
+//! [`TrainSystem::validate`] check everything once; errors name the config key and the
+//! limit (SPEC §8), so the CLI can print them as they are.
+
+use crate::{Fill, Grid};
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+use thiserror::Error;
+
+/// The particle method of a system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParticleKind {
+    /// No particles (a pure continuum, or the half-stochastic stand-in).
+    None,
+    /// Independent walkers at real positions with Gaussian steps.
+    GaussianWalkers,
+    /// Walkers hopping between cells, one multinomial draw per cell.
+    LatticeWalkers,
+    /// The event-driven train model.
+    Trains,
+}
+
+/// The continuum method of a system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContinuumKind {
+    /// No continuum (a pure particle run).
+    None,
+    /// Fick's law only.
+    Deterministic,
+    /// Fick's law plus the white face noise of variance `2 D rho`.
+    Stochastic,
+}
+
+/// Time discretisation of the continuum's diffusive part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// Forward Euler: stable for `lambda <= 1/2`.
+    #[default]
+    Explicit,
+    /// Trapezoidal (`theta = 1/2`): unconditionally stable, one tridiagonal solve a step.
+    CrankNicolson,
+}
+
+/// How the particle and continuum regions are advanced in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// Equal steps; particles move first and their crossings are the interface flux.
+    #[default]
+    ParticlesFirst,
+    /// The continuum takes one step of `substeps * dt`, the particles `substeps` steps of
+    /// `dt`, and a flux register corrects the continuum cells next to the interface.
+    Reflux,
+}
+
+/// An invalid system; the message names the config key and the limit.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SystemError {
+    /// A number out of its range.
+    #[error("{key} = {value} {limit}")]
+    OutOfRange {
+        /// Config key, e.g. `time.dt`.
+        key: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What it must satisfy, e.g. `must be positive and finite`.
+        limit: String,
+    },
+    /// A combination of settings that has no meaning.
+    #[error("{0}")]
+    Inconsistent(String),
+}
+
+fn positive(key: &'static str, value: f64) -> Result<(), SystemError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SystemError::OutOfRange { key, value, limit: "must be positive and finite".into() })
+    }
+}
+
+fn non_negative(key: &'static str, value: f64) -> Result<(), SystemError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(SystemError::OutOfRange { key, value, limit: "must be non-negative and finite".into() })
+    }
+}
+
+/// The method layout shared by the diffusion and train systems.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    /// Particle method.
+    pub particle: ParticleKind,
+    /// Continuum method.
+    pub continuum: ContinuumKind,
+    /// Continuum time scheme.
+    pub scheme: Scheme,
+    /// The particle cells, 0-based half-open (`interface = I` is `0..I`; the config's
+    /// `particle_cells = [a, b]`, 1-based inclusive, is `a-1..b`). With no continuum it is
+    /// the whole grid; with no particles it is empty.
+    pub particle_cells: Range<usize>,
+    /// Half-stochastic systems: only global faces `0..noisy_faces` carry noise. `None`: every
+    /// face of a stochastic continuum is noisy.
+    pub noisy_faces: Option<usize>,
+    /// Fill rule of handshake cells.
+    pub handshake: Fill,
+    /// Fill rule of the two outer reservoirs.
+    pub reservoir: Fill,
+    /// Time coupling.
+    pub coupling: Coupling,
+    /// Particle steps per continuum step (`K >= 1`; `1` unless `coupling = reflux`).
+    pub substeps: usize,
+}
+
+impl Layout {
+    /// The continuum blocks: the cells left and right of the particle block (each may be
+    /// empty).
+    pub fn continuum_blocks(&self, cells: usize) -> [Range<usize>; 2] {
+        if self.particle_cells.is_empty() {
+            return [0..cells, cells..cells];
+        }
+        [0..self.particle_cells.start, self.particle_cells.end..cells]
+    }
+
+    /// Whether global face `f` carries continuum noise (for a stochastic continuum).
+    pub fn face_is_noisy(&self, f: usize) -> bool {
+        self.continuum == ContinuumKind::Stochastic && self.noisy_faces.is_none_or(|n| f < n)
+    }
+
+    /// Is this a hybrid (particles and continuum both present)?
+    pub fn is_hybrid(&self) -> bool {
+        self.particle != ParticleKind::None && self.continuum != ContinuumKind::None
+    }
+
+    fn validate(&self, cells: usize, train: bool) -> Result<(), SystemError> {
+        let bad = |s: String| Err(SystemError::Inconsistent(s));
+        match (self.particle, train) {
+            (ParticleKind::Trains, false) => {
+                return bad("method.particle = \"trains\" needs physics.model = \"train\"".into())
+            }
+            (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, true) => {
+                return bad("physics.model = \"train\" takes method.particle = \"trains\" or \"none\"".into())
+            }
+            _ => {}
+        }
+        if self.particle == ParticleKind::None && self.continuum == ContinuumKind::None {
+            return bad("method.particle and method.continuum are both \"none\": nothing to run".into());
+        }
+        let r = &self.particle_cells;
+        if r.end > cells || r.start > r.end {
+            return bad(format!(
+                "method.particle_cells = [{}, {}] must lie within cells 1..{cells}",
+                r.start + 1,
+                r.end
+            ));
+        }
+        if self.particle != ParticleKind::None && r.is_empty() {
+            return bad("method.interface / particle_cells: the particle region is empty".into());
+        }
+        if self.continuum == ContinuumKind::None && r.len() != cells {
+            return bad("method.continuum = \"none\" needs the particle region to cover the whole grid".into());
+        }
+        if self.particle == ParticleKind::None && !r.is_empty() {
+            return bad("method.particle = \"none\" takes no interface or particle_cells".into());
+        }
+        if self.is_hybrid() && r.len() == cells {
+            return bad(format!(
+                "method.interface / particle_cells covers all {cells} cells: no continuum region is left"
+            ));
+        }
+        if let Some(n) = self.noisy_faces {
+            if n > cells + 1 {
+                return bad(format!("method.noisy_faces = {n} exceeds the {} faces of the grid", cells + 1));
+            }
+            if self.continuum != ContinuumKind::Stochastic {
+                return bad("method.noisy_faces needs method.continuum = \"stochastic\"".into());
+            }
+        }
+        if self.substeps == 0 {
+            return bad("method.substeps = 0 must be at least 1".into());
+        }
+        if self.substeps > 1 && self.coupling != Coupling::Reflux {
+            return bad(format!(
+                "method.substeps = {} needs method.coupling = \"reflux\"",
+                self.substeps
+            ));
+        }
+        if train && self.scheme != Scheme::Explicit {
+            return bad("method.scheme = \"crank-nicolson\" is not offered for the train model (its continuum is the article's explicit eq. 2)".into());
+        }
+        Ok(())
+    }
+}
+
+/// A linear-diffusion system (SPEC §1–4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiffusionSystem {
+    /// The grid.
+    pub grid: Grid,
+    /// Diffusion coefficient `D`.
+    pub diffusion: f64,
+    /// Left reservoir density `rho_L`.
+    pub left_density: f64,
+    /// Right reservoir density `rho_R`.
+    pub right_density: f64,
+    /// Particle time step (the continuum steps `substeps * dt`).
+    pub dt: f64,
+    /// Methods and coupling.
+    pub layout: Layout,
+}
+
+impl DiffusionSystem {
+    /// `lambda = D dt / dx^2` of the particle step.
+    pub fn lambda(&self) -> f64 {
+        self.grid.lambda(self.diffusion, self.dt)
+    }
+
+    /// The continuum step `substeps * dt`.
+    pub fn continuum_dt(&self) -> f64 {
+        self.dt * self.layout.substeps as f64
+    }
+
+    /// The linear steady profile `rho(x_i)` between the reservoirs (reservoir cells one
+    /// `dx` outside the first and last cells, SPEC §1).
+    pub fn linear_profile(&self) -> Vec<f64> {
+        let m = self.grid.cells;
+        (0..m)
+            .map(|i| {
+                let t = (i + 1) as f64 / (m + 1) as f64;
+                self.left_density + t * (self.right_density - self.left_density)
+            })
+            .collect()
+    }
+
+    /// Check every parameter once.
+    ///
+    /// # Errors
+    /// A [`SystemError`] naming the config key and the limit.
+    pub fn validate(&self) -> Result<(), SystemError> {
+        positive("physics.diffusion", self.diffusion)?;
+        non_negative("physics.left_density", self.left_density)?;
+        non_negative("physics.right_density", self.right_density)?;
+        positive("time.dt", self.dt)?;
+        let l = &self.layout;
+        l.validate(self.grid.cells, false)?;
+        let dt_max = self.grid.dt_max(self.diffusion);
+        if l.particle == ParticleKind::LatticeWalkers && self.lambda() > 0.5 {
+            return Err(SystemError::OutOfRange {
+                key: "time.dt",
+                value: self.dt,
+                limit: format!(
+                    "exceeds the lattice-walker limit dt_max = {dt_max} (lambda = {} > 1/2: hop probabilities 2 lambda must not exceed 1)",
+                    self.lambda()
+                ),
+            });
+        }
+        if l.continuum != ContinuumKind::None && l.scheme == Scheme::Explicit {
+            let lc = self.grid.lambda(self.diffusion, self.continuum_dt());
+            if lc > 0.5 {
+                return Err(SystemError::OutOfRange {
+                    key: "time.dt",
+                    value: self.dt,
+                    limit: format!(
+                        "exceeds the explicit stability limit: continuum step {} > dt_max = {dt_max} (lambda = {lc} > 1/2)",
+                        self.continuum_dt()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A platform of the train model: fixed passenger number and velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Platform {
+    /// Passengers on the platform (an integer count for the particle method).
+    pub passengers: f64,
+    /// Velocity carried by passengers leaving the platform.
+    pub velocity: f64,
+}
+
+/// The generalized train model (SPEC §5): `trains` unit-spaced trains between two platforms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainSystem {
+    /// Number of trains `M`.
+    pub trains: usize,
+    /// Mean time between jumps of one passenger, `tau`.
+    pub tau: f64,
+    /// Left platform (cell 0).
+    pub left: Platform,
+    /// Right platform (cell `M + 1`).
+    pub right: Platform,
+    /// Particle time step (statistics are taken at step ends).
+    pub dt: f64,
+    /// Methods and coupling (`scheme` must be explicit).
+    pub layout: Layout,
+}
+
+impl TrainSystem {
+    /// Directional jump rate per passenger across one face, `r = 1/(2 tau)`.
+    pub fn rate(&self) -> f64 {
+        0.5 / self.tau
+    }
+
+    /// `dt_max = tau` of the explicit continuum (`D = 1/(2 tau)`, `dx = 1`).
+    pub fn dt_max(&self) -> f64 {
+        self.tau
+    }
+
+    /// The continuum step `substeps * dt`.
+    pub fn continuum_dt(&self) -> f64 {
+        self.dt * self.layout.substeps as f64
+    }
+
+    /// Check every parameter once.
+    ///
+    /// # Errors
+    /// A [`SystemError`] naming the config key and the limit.
+    pub fn validate(&self) -> Result<(), SystemError> {
+        if self.trains == 0 {
+            return Err(SystemError::OutOfRange { key: "grid.cells", value: 0.0, limit: "must be at least 1".into() });
+        }
+        positive("physics.tau", self.tau)?;
+        non_negative("physics.left_passengers", self.left.passengers)?;
+        non_negative("physics.right_passengers", self.right.passengers)?;
+        for (key, v) in [("physics.left_velocity", self.left.velocity), ("physics.right_velocity", self.right.velocity)] {
+            if !v.is_finite() {
+                return Err(SystemError::OutOfRange { key, value: v, limit: "must be finite".into() });
+            }
+        }
+        if self.layout.particle == ParticleKind::Trains {
+            for (key, n) in [("physics.left_passengers", self.left.passengers), ("physics.right_passengers", self.right.passengers)] {
+                if n.fract() != 0.0 {
+                    return Err(SystemError::OutOfRange { key, value: n, limit: "must be a whole number for the particle method".into() });
+                }
+            }
+        }
+        positive("time.dt", self.dt)?;
+        self.layout.validate(self.trains, true)?;
+        if self.layout.continuum != ContinuumKind::None && self.continuum_dt() > self.dt_max() {
+            return Err(SystemError::OutOfRange {
+                key: "time.dt",
+                value: self.dt,
+                limit: format!(
+                    "exceeds the explicit stability limit: continuum step {} > dt_max = tau = {}",
+                    self.continuum_dt(),
+                    self.dt_max()
+                ),
+            });
+        }
+        Ok(())
+    }
+}
