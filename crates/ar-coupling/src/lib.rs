@@ -1,1 +1,58 @@
-//! placeholder
+//! Algorithm-refinement hybrids: a particle method in one block of cells, a continuum
+//! method in the rest, coupled through handshake cells and flux coupling.
+//!
+//! This crate composes `ar-particles` and `ar-spde`, which never see each other. The
+//! drivers own the time loop; each implements [`Simulation`], so the CLI and the tests drive
+//! every system — pure or hybrid, diffusion or train — the same way.
+//!
+//! - [`diffusion::DiffusionRun`]: the linear-diffusion hybrid (SPEC §4), pure particle and
+//!   pure continuum runs as its special cases.
+//! - [`train::TrainRun`]: the train-model hybrid (SPEC §5).
+#![deny(missing_docs)]
+
+pub mod diffusion;
+mod error;
+mod register;
+pub mod train;
+
+pub use error::CouplingError;
+pub use register::{FluxRegister, MassBalance};
+
+use ar_core::seed::{stream, Component, SimRng};
+
+/// The random streams of one replica: one per component, so that drawing more numbers in
+/// one part never shifts another part.
+#[derive(Debug, Clone)]
+pub struct Streams {
+    /// Particle moves, reservoir and handshake fills.
+    pub particles: SimRng,
+    /// Continuum noise.
+    pub continuum: SimRng,
+}
+
+impl Streams {
+    /// The streams of replica `replica` of master seed `seed` (the initial state has its
+    /// own stream, [`Component::Initial`], used once by the constructors).
+    pub fn new(seed: u64, replica: u64) -> Self {
+        Self {
+            particles: stream(seed, replica, Component::Particles),
+            continuum: stream(seed, replica, Component::Continuum),
+        }
+    }
+}
+
+/// A system that the driver steps and samples.
+pub trait Simulation {
+    /// Number of values [`observe`](Simulation::observe) writes: `M` cell densities for
+    /// diffusion; `2 M` for trains (passengers per train, then velocities).
+    fn observables(&self) -> usize;
+    /// Advance one (continuum) step: `substeps` particle steps.
+    fn step(&mut self, rngs: &mut Streams);
+    /// Write the current observables into `out`. Returns `false` when the sample is not
+    /// valid (a train is empty and has no velocity): the caller skips it and counts it.
+    fn observe(&self, out: &mut [f64]) -> bool;
+    /// The mass books since construction.
+    fn balance(&self) -> MassBalance;
+    /// Negative-density events of the continuum so far.
+    fn negative_events(&self) -> u64;
+}
