@@ -1,0 +1,384 @@
+//! The subcommands: `run`, `theory`, `check`.
+
+use crate::config::{self, Config, ConfigError, System};
+use crate::output::{profile_csv, Files, Row};
+use crate::run::{self, RunOptions, RunResult};
+use crate::theory::{self, Theory};
+use anyhow::Context;
+use ar_coupling::MassBalance;
+use clap::{Parser, Subcommand};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// Algorithm-refinement hybrids with fluctuations: run, theory, check.
+#[derive(Debug, Parser)]
+#[command(name = "arsim", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a simulation and write its statistics (and the exact theory where it exists).
+    Run {
+        /// Config file (TOML).
+        config: PathBuf,
+        /// Output folder (default out/<config name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Master seed (overrides run.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Measured steps per replica (overrides time.steps).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Replicas: N (meaning 0..N) or a half-open slice A..B (overrides run.replicas).
+        #[arg(long)]
+        replicas: Option<String>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Write the exact stationary moments for a config.
+    Theory {
+        /// Config file (TOML).
+        config: PathBuf,
+        /// Output folder (default out/<config name>-theory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a config and print its derived numbers.
+    Check {
+        /// Config file (TOML).
+        config: PathBuf,
+    },
+}
+
+/// Run a parsed command line.
+///
+/// # Errors
+/// A [`ConfigError`] for invalid input (exit code 2), anything else for run-time failures.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run { config, out, seed, steps, replicas, threads } => {
+            let (cfg, sys) = load(&config)?;
+            let range = match replicas {
+                Some(r) => parse_replicas(&r)?,
+                None => 0..cfg.run.replicas,
+            };
+            if steps == Some(0) {
+                return Err(ConfigError("--steps 0 must be at least 1".into()).into());
+            }
+            let opt = RunOptions {
+                seed: seed.unwrap_or(cfg.run.seed),
+                replicas: range,
+                threads,
+                steps: steps.unwrap_or(cfg.time.steps),
+                burn_in: cfg.time.burn_in,
+                sample_every: cfg.time.sample_every,
+                lags: cfg.measure.lags.clone(),
+                progress: std::io::stderr().is_terminal(),
+            };
+            if opt.steps / opt.sample_every < 2 {
+                return Err(ConfigError(format!(
+                    "time.steps = {} with sample_every = {} gives fewer than 2 samples",
+                    opt.steps, opt.sample_every
+                ))
+                .into());
+            }
+            let dir = out.unwrap_or_else(|| default_out(&config, ""));
+            let th = theory::exact(&sys, &opt.lags);
+            let res = run::run(&sys, &opt)?;
+            let files = run_files(&cfg, &sys, &opt, &res, &th)?;
+            files.write(&dir)?;
+            report_run(&dir, &res, &th);
+            Ok(())
+        }
+        Command::Theory { config, out } => {
+            let (cfg, sys) = load(&config)?;
+            let th = theory::exact(&sys, &cfg.measure.lags).map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
+            let dir = out.unwrap_or_else(|| default_out(&config, "-theory"));
+            theory_files(&cfg, &sys, &th)?.write(&dir)?;
+            println!("theory written to {} (solver {}, relative residual {:.2e})", dir.display(), th.solver, th.residual);
+            Ok(())
+        }
+        Command::Check { config } => {
+            let (_, sys) = load(&config)?;
+            print!("{}", check_text(&sys));
+            Ok(())
+        }
+    }
+}
+
+fn default_out(config: &Path, suffix: &str) -> PathBuf {
+    let stem = config.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    PathBuf::from("out").join(format!("{stem}{suffix}"))
+}
+
+/// Read, parse and resolve a config file.
+///
+/// # Errors
+/// [`ConfigError`] if the file cannot be read or is invalid.
+pub fn load(path: &Path) -> Result<(Config, System), ConfigError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
+    let cfg = config::parse(&text)?;
+    let sys = cfg.resolve()?;
+    Ok((cfg, sys))
+}
+
+/// `N` means `0..N`; `A..B` is the half-open slice.
+///
+/// # Errors
+/// [`ConfigError`] for anything else or an empty range.
+pub fn parse_replicas(s: &str) -> Result<Range<u64>, ConfigError> {
+    let err = || ConfigError(format!("--replicas {s}: expected N or A..B with A < B"));
+    let r = match s.split_once("..") {
+        Some((a, b)) => a.trim().parse().map_err(|_| err())?..b.trim().parse().map_err(|_| err())?,
+        None => 0..s.trim().parse().map_err(|_| err())?,
+    };
+    if r.start >= r.end {
+        return Err(err());
+    }
+    Ok(r)
+}
+
+/// The text `arsim check` prints.
+pub fn check_text(sys: &System) -> String {
+    let l = sys.layout();
+    let mut s = String::new();
+    let region = if l.particle_cells.is_empty() {
+        "none".to_string()
+    } else {
+        format!("cells {}..={} (1-based)", l.particle_cells.start + 1, l.particle_cells.end)
+    };
+    match sys {
+        System::Diffusion(d) => {
+            let dt_max = d.grid.dt_max(d.diffusion);
+            s += &format!("model      diffusion, {} cells, length {}\n", d.grid.cells, d.grid.length);
+            s += &format!("dx         {}\n", d.grid.dx());
+            s += &format!("dt         {} (particle step); continuum step {}\n", d.dt, d.continuum_dt());
+            s += &format!("dt_max     {dt_max} (explicit stability, lambda = 1/2)\n");
+            s += &format!("lambda     {} (continuum {})\n", d.lambda(), d.grid.lambda(d.diffusion, d.continuum_dt()));
+            s += &format!(
+                "expected   {} walkers per cell at the left reservoir, {} at the right\n",
+                d.left_density * d.grid.dx(),
+                d.right_density * d.grid.dx()
+            );
+        }
+        System::Train(t) => {
+            s += &format!("model      train, {} trains (dx = 1)\n", t.trains);
+            s += &format!("dt         {} (particle step); continuum step {}\n", t.dt, t.continuum_dt());
+            s += &format!("dt_max     {} (= tau)\n", t.dt_max());
+            s += &format!("lambda     {} (D dt/dx^2 with D = 1/(2 tau))\n", t.dt * t.rate());
+            s += &format!(
+                "platforms  {} passengers at v = {} | {} passengers at v = {}\n",
+                t.left.passengers, t.left.velocity, t.right.passengers, t.right.velocity
+            );
+            s += &format!(
+                "expected   {:.1} jump events per particle step per train\n",
+                t.dt / t.tau * 0.5 * (t.left.passengers + t.right.passengers)
+            );
+        }
+    }
+    s += &format!("methods    particle {:?}, continuum {:?}, scheme {:?}\n", l.particle, l.continuum, l.scheme);
+    s += &format!("particles  {region}\n");
+    s += &format!("coupling   {:?}, substeps {}, handshake {}, reservoir {}\n", l.coupling, l.substeps, l.handshake.name(), l.reservoir.name());
+    s += "config ok\n";
+    s
+}
+
+fn regions(sys: &System) -> Vec<&'static str> {
+    let r = &sys.layout().particle_cells;
+    (0..sys.cells()).map(|i| if r.contains(&i) { "particle" } else { "continuum" }).collect()
+}
+
+fn centres(sys: &System) -> Vec<f64> {
+    let dx = sys.dx();
+    (0..sys.cells()).map(|i| (i as f64 + 0.5) * dx).collect()
+}
+
+fn rows_from_stats(
+    stats: &ar_core::stats::CovarianceStats,
+    theory: Option<(&[f64], &[f64])>,
+) -> Vec<Row> {
+    let m = stats.dim();
+    let total = stats.total();
+    (0..m)
+        .map(|i| Row {
+            mean: (total.mean()[i], stats.batch_error(|b| b.mean()[i])),
+            var: (total.cov(i, i), stats.batch_error(|b| b.cov(i, i))),
+            theory: theory.map(|(mu, c)| (mu[i], c[i * m + i])),
+        })
+        .collect()
+}
+
+/// Largest |z| of the means and of the variances against theory.
+fn max_z(rows: &[Row]) -> (f64, f64) {
+    let mut zm: f64 = 0.0;
+    let mut zv: f64 = 0.0;
+    for r in rows {
+        if let Some((m, v)) = r.theory {
+            if r.mean.1 > 0.0 {
+                zm = zm.max(((r.mean.0 - m) / r.mean.1).abs());
+            }
+            if r.var.1 > 0.0 {
+                zv = zv.max(((r.var.0 - v) / r.var.1).abs());
+            }
+        }
+    }
+    (zm, zv)
+}
+
+fn summed(b: &[MassBalance]) -> (MassBalance, f64) {
+    let mut s = MassBalance::default();
+    let mut worst: f64 = 0.0;
+    for x in b {
+        s.initial += x.initial;
+        s.current += x.current;
+        s.left_in += x.left_in;
+        s.left_out += x.left_out;
+        s.right_in += x.right_in;
+        s.right_out += x.right_out;
+        s.interface_to_continuum += x.interface_to_continuum;
+        s.interface_to_particles += x.interface_to_particles;
+        worst = worst.max(x.discrepancy().abs());
+    }
+    (s, worst)
+}
+
+fn balance_json(b: &[MassBalance]) -> serde_json::Value {
+    let (s, worst) = summed(b);
+    json!({
+        "initial": s.initial, "final": s.current,
+        "left_in": s.left_in, "left_out": s.left_out,
+        "right_in": s.right_in, "right_out": s.right_out,
+        "interface_to_continuum": s.interface_to_continuum,
+        "interface_to_particles": s.interface_to_particles,
+        "discrepancy": s.discrepancy(),
+        "max_abs_discrepancy_per_replica": worst,
+    })
+}
+
+fn cov_of(stats: &ar_core::stats::CovarianceStats) -> Vec<f64> {
+    stats.total().covariance()
+}
+
+fn lag_block(stats: &ar_core::stats::CovarianceStats, m: usize) -> Vec<f64> {
+    // Stacked [x(t), x(t-k)]: the block (i, m + j) is <dx_i(t) dx_j(t-k)>.
+    let t = stats.total();
+    let mut c = vec![0.0; m * m];
+    for i in 0..m {
+        for j in 0..m {
+            c[i * m + j] = t.cov(i, m + j);
+        }
+    }
+    c
+}
+
+fn run_files(cfg: &Config, sys: &System, opt: &RunOptions, res: &RunResult, th: &Result<Theory, String>) -> anyhow::Result<Files> {
+    let m = sys.cells();
+    let x = centres(sys);
+    let reg = regions(sys);
+    let mut f = Files::default();
+    let t = th.as_ref().ok();
+    let drows = rows_from_stats(&res.density, t.map(|t| (&t.density_mean[..], &t.density_cov[..])));
+    f.text("density.csv", profile_csv(&x, &reg, &drows, true));
+    f.matrix("density_cov", m, &cov_of(&res.density))?;
+    let mut agreement = json!({ "density": { "max_abs_z_mean": max_z(&drows).0, "max_abs_z_var": max_z(&drows).1 } });
+    if let Some(v) = &res.velocity {
+        let vt = t.and_then(|t| Some((&t.velocity_mean.as_ref()?[..], &t.velocity_cov.as_ref()?[..])));
+        let vrows = rows_from_stats(v, vt);
+        f.text("velocity.csv", profile_csv(&x, &reg, &vrows, true));
+        f.matrix("velocity_cov", m, &cov_of(v))?;
+        agreement["velocity"] = json!({ "max_abs_z_mean": max_z(&vrows).0, "max_abs_z_var": max_z(&vrows).1 });
+    }
+    for (k, d, v) in &res.lagged {
+        f.matrix(&format!("density_lag{k}"), m, &lag_block(d, m))?;
+        if let Some(v) = v {
+            f.matrix(&format!("velocity_lag{k}"), m, &lag_block(v, m))?;
+        }
+    }
+    let samples = res.density.count();
+    let summary = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": "run",
+        "config": cfg,
+        "system": sys,
+        "seed": opt.seed,
+        "replicas": [opt.replicas.start, opt.replicas.end],
+        "steps": opt.steps,
+        "burn_in": opt.burn_in,
+        "sample_every": opt.sample_every,
+        "samples": samples,
+        "batches": res.density.batches().len(),
+        "wall_seconds": res.wall_seconds,
+        "mass_balance": balance_json(&res.balances),
+        "negative_density_events": res.negative_events,
+        "invalid_velocity_samples": res.invalid_samples,
+        "theory": theory_json(th),
+        "agreement_with_theory": if t.is_some() { agreement } else { serde_json::Value::Null },
+    });
+    f.text("summary.json", serde_json::to_string_pretty(&summary)? + "\n");
+    Ok(f)
+}
+
+fn theory_json(th: &Result<Theory, String>) -> serde_json::Value {
+    match th {
+        Ok(t) => json!({ "available": true, "solver": t.solver, "relative_residual": t.residual, "note": t.note }),
+        Err(reason) => json!({ "available": false, "reason": reason }),
+    }
+}
+
+fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files> {
+    let m = sys.cells();
+    let x = centres(sys);
+    let reg = regions(sys);
+    let mut f = Files::default();
+    let rows = |mu: &[f64], c: &[f64]| -> Vec<Row> {
+        (0..m).map(|i| Row { mean: (mu[i], f64::NAN), var: (c[i * m + i], f64::NAN), theory: None }).collect()
+    };
+    f.text("density.csv", profile_csv(&x, &reg, &rows(&th.density_mean, &th.density_cov), false));
+    f.matrix("density_cov", m, &th.density_cov)?;
+    if let (Some(vm), Some(vc)) = (&th.velocity_mean, &th.velocity_cov) {
+        f.text("velocity.csv", profile_csv(&x, &reg, &rows(vm, vc), false));
+        f.matrix("velocity_cov", m, vc)?;
+    }
+    for (k, d, v) in &th.lags {
+        f.matrix(&format!("density_lag{k}"), m, d)?;
+        if let Some(v) = v {
+            f.matrix(&format!("velocity_lag{k}"), m, v)?;
+        }
+    }
+    let summary = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": "theory",
+        "config": cfg,
+        "system": sys,
+        "theory": theory_json(&Ok(th.clone())),
+    });
+    f.text("summary.json", serde_json::to_string_pretty(&summary).context("summary")? + "\n");
+    Ok(f)
+}
+
+fn report_run(dir: &Path, res: &RunResult, th: &Result<Theory, String>) {
+    let (b, worst) = summed(&res.balances);
+    println!(
+        "wrote {} ({} samples in {:.1} s; mass discrepancy {:.3e}, worst replica {:.3e}; {} negative-density events)",
+        dir.display(),
+        res.density.count(),
+        res.wall_seconds,
+        b.discrepancy(),
+        worst,
+        res.negative_events
+    );
+    match th {
+        Ok(t) => println!("theory columns from {} (relative residual {:.2e})", t.solver, t.residual),
+        Err(r) => println!("no exact theory for this config: {r}"),
+    }
+}

@@ -1,0 +1,447 @@
+//! The TOML config of SPEC §8: parsing (unknown keys are errors that name the key) and
+//! resolution into a validated [`System`].
+
+use ar_core::system::{
+    ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Platform, Scheme, SystemError,
+    TrainSystem,
+};
+use ar_core::{Fill, Grid};
+use serde::{Deserialize, Serialize};
+
+/// A config error: one line that names the key and the limit (exit code 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
+impl From<SystemError> for ConfigError {
+    fn from(e: SystemError) -> Self {
+        ConfigError(e.to_string())
+    }
+}
+
+fn bad<T>(s: impl Into<String>) -> Result<T, ConfigError> {
+    Err(ConfigError(s.into()))
+}
+
+/// The whole config file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[grid]`
+    pub grid: GridConfig,
+    /// `[physics]`
+    pub physics: PhysicsConfig,
+    /// `[method]`
+    pub method: MethodConfig,
+    /// `[time]`
+    pub time: TimeConfig,
+    /// `[run]`
+    #[serde(default)]
+    pub run: RunConfig,
+    /// `[measure]`
+    #[serde(default)]
+    pub measure: MeasureConfig,
+}
+
+/// `[grid]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridConfig {
+    /// Number of cells (trains).
+    pub cells: usize,
+    /// Domain length (ignored by the train model, where `dx = 1`).
+    #[serde(default)]
+    pub length: Option<f64>,
+}
+
+/// The physical model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// Linear diffusion.
+    Diffusion,
+    /// The generalized train model.
+    Train,
+}
+
+/// `[physics]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// `diffusion` or `train`.
+    pub model: Model,
+    /// Diffusion coefficient.
+    pub diffusion: Option<f64>,
+    /// Left reservoir density.
+    pub left_density: Option<f64>,
+    /// Right reservoir density.
+    pub right_density: Option<f64>,
+    /// Train model: mean time between a passenger's jumps.
+    pub tau: Option<f64>,
+    /// Passengers on the left platform.
+    pub left_passengers: Option<f64>,
+    /// Passengers on the right platform.
+    pub right_passengers: Option<f64>,
+    /// Velocity of the left platform.
+    pub left_velocity: Option<f64>,
+    /// Velocity of the right platform.
+    pub right_velocity: Option<f64>,
+}
+
+/// `[method]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodConfig {
+    /// Particle method.
+    pub particle: ParticleKind,
+    /// Continuum method.
+    pub continuum: ContinuumKind,
+    /// Continuum scheme (default explicit).
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// Particle cells counted from the left.
+    pub interface: Option<usize>,
+    /// Particle block `[a, b]`, 1-based inclusive.
+    pub particle_cells: Option<[usize; 2]>,
+    /// Half-stochastic: faces `0..noisy_faces` carry noise.
+    pub noisy_faces: Option<usize>,
+    /// Handshake fill (default poisson).
+    #[serde(default)]
+    pub handshake: Fill,
+    /// Outer reservoir fill (default poisson).
+    #[serde(default)]
+    pub reservoir: Fill,
+    /// Time coupling (default particles-first).
+    #[serde(default)]
+    pub coupling: Coupling,
+    /// Particle steps per continuum step (default 1).
+    #[serde(default = "one")]
+    pub substeps: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// `[time]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeConfig {
+    /// Particle time step.
+    pub dt: Option<f64>,
+    /// Particle time step as a fraction of `dt_max`.
+    pub dt_fraction: Option<f64>,
+    /// Measured continuum steps (run after `burn_in`).
+    pub steps: u64,
+    /// Continuum steps discarded first.
+    #[serde(default)]
+    pub burn_in: u64,
+    /// Sample every this many continuum steps.
+    #[serde(default = "one_u64")]
+    pub sample_every: u64,
+}
+
+fn one_u64() -> u64 {
+    1
+}
+
+/// `[run]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Master seed.
+    #[serde(default = "one_u64")]
+    pub seed: u64,
+    /// Independent replicas.
+    #[serde(default = "one_u64")]
+    pub replicas: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self { seed: 1, replicas: 1 }
+    }
+}
+
+/// `[measure]`
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureConfig {
+    /// Lags (in continuum steps) of two-time correlations.
+    #[serde(default)]
+    pub lags: Vec<usize>,
+}
+
+/// A resolved, validated system.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "model", rename_all = "kebab-case")]
+pub enum System {
+    /// Linear diffusion.
+    Diffusion(DiffusionSystem),
+    /// The train model.
+    Train(TrainSystem),
+}
+
+impl System {
+    /// Cells (trains) of the grid.
+    pub fn cells(&self) -> usize {
+        match self {
+            System::Diffusion(s) => s.grid.cells,
+            System::Train(s) => s.trains,
+        }
+    }
+    /// The layout.
+    pub fn layout(&self) -> &Layout {
+        match self {
+            System::Diffusion(s) => &s.layout,
+            System::Train(s) => &s.layout,
+        }
+    }
+    /// Cell width (1 for trains).
+    pub fn dx(&self) -> f64 {
+        match self {
+            System::Diffusion(s) => s.grid.dx(),
+            System::Train(_) => 1.0,
+        }
+    }
+}
+
+/// Turn a TOML parse error into one line: the message and the section and line it is in.
+fn toml_error(text: &str, e: &toml::de::Error) -> ConfigError {
+    let msg = e.message().trim().replace('\n', " ");
+    let Some(span) = e.span() else {
+        return ConfigError(format!("config: {msg}"));
+    };
+    let before = &text[..span.start.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let section = before
+        .lines()
+        .rev()
+        .find_map(|l| {
+            let t = l.trim();
+            (t.starts_with('[') && t.ends_with(']')).then(|| t.to_string())
+        })
+        .unwrap_or_else(|| "top level".into());
+    ConfigError(format!("config: {msg} (in {section}, line {line})"))
+}
+
+/// Parse a config text.
+///
+/// # Errors
+/// Unknown or missing keys, wrong types, unknown method names: one line each.
+pub fn parse(text: &str) -> Result<Config, ConfigError> {
+    toml::from_str(text).map_err(|e| toml_error(text, &e))
+}
+
+fn need(key: &str, v: Option<f64>) -> Result<f64, ConfigError> {
+    v.ok_or_else(|| ConfigError(format!("missing key {key}")))
+}
+
+fn forbid(model: &str, keys: &[(&str, bool)]) -> Result<(), ConfigError> {
+    for (k, present) in keys {
+        if *present {
+            return bad(format!("{k} does not apply to physics.model = \"{model}\""));
+        }
+    }
+    Ok(())
+}
+
+impl Config {
+    /// Resolve into a validated system.
+    ///
+    /// # Errors
+    /// One line naming the key and the limit.
+    pub fn resolve(&self) -> Result<System, ConfigError> {
+        let cells = self.grid.cells;
+        if cells == 0 {
+            return bad("grid.cells = 0 must be at least 1");
+        }
+        let t = &self.time;
+        if t.steps == 0 {
+            return bad("time.steps = 0 must be at least 1");
+        }
+        if t.sample_every == 0 {
+            return bad("time.sample_every = 0 must be at least 1");
+        }
+        if self.run.replicas == 0 {
+            return bad("run.replicas = 0 must be at least 1");
+        }
+        let layout = self.layout(cells)?;
+        let p = &self.physics;
+        let sys = match p.model {
+            Model::Diffusion => {
+                forbid(
+                    "diffusion",
+                    &[
+                        ("physics.tau", p.tau.is_some()),
+                        ("physics.left_passengers", p.left_passengers.is_some()),
+                        ("physics.right_passengers", p.right_passengers.is_some()),
+                        ("physics.left_velocity", p.left_velocity.is_some()),
+                        ("physics.right_velocity", p.right_velocity.is_some()),
+                    ],
+                )?;
+                let length = self.grid.length.unwrap_or(1.0);
+                let grid = Grid::new(cells, length).map_err(|e| ConfigError(e.to_string()))?;
+                let diffusion = need("physics.diffusion", p.diffusion)?;
+                if !(diffusion.is_finite() && diffusion > 0.0) {
+                    return bad(format!("physics.diffusion = {diffusion} must be positive and finite"));
+                }
+                let dt = self.dt(grid.dt_max(diffusion))?;
+                let s = DiffusionSystem {
+                    grid,
+                    diffusion,
+                    left_density: need("physics.left_density", p.left_density)?,
+                    right_density: need("physics.right_density", p.right_density)?,
+                    dt,
+                    layout,
+                };
+                s.validate()?;
+                System::Diffusion(s)
+            }
+            Model::Train => {
+                forbid(
+                    "train",
+                    &[
+                        ("physics.diffusion", p.diffusion.is_some()),
+                        ("physics.left_density", p.left_density.is_some()),
+                        ("physics.right_density", p.right_density.is_some()),
+                    ],
+                )?;
+                let tau = need("physics.tau", p.tau)?;
+                if !(tau.is_finite() && tau > 0.0) {
+                    return bad(format!("physics.tau = {tau} must be positive and finite"));
+                }
+                let s = TrainSystem {
+                    trains: cells,
+                    tau,
+                    left: Platform {
+                        passengers: need("physics.left_passengers", p.left_passengers)?,
+                        velocity: need("physics.left_velocity", p.left_velocity)?,
+                    },
+                    right: Platform {
+                        passengers: need("physics.right_passengers", p.right_passengers)?,
+                        velocity: need("physics.right_velocity", p.right_velocity)?,
+                    },
+                    dt: self.dt(tau)?,
+                    layout,
+                };
+                s.validate()?;
+                System::Train(s)
+            }
+        };
+        Ok(sys)
+    }
+
+    fn dt(&self, dt_max: f64) -> Result<f64, ConfigError> {
+        match (self.time.dt, self.time.dt_fraction) {
+            (Some(_), Some(_)) => bad("time.dt and time.dt_fraction are both given: give one"),
+            (None, None) => bad("missing key time.dt (or time.dt_fraction)"),
+            (Some(dt), None) => Ok(dt),
+            (None, Some(f)) => {
+                if !(f.is_finite() && f > 0.0) {
+                    return bad(format!("time.dt_fraction = {f} must be positive and finite"));
+                }
+                Ok(f * dt_max)
+            }
+        }
+    }
+
+    fn layout(&self, cells: usize) -> Result<Layout, ConfigError> {
+        let m = &self.method;
+        let hybrid = m.particle != ParticleKind::None && m.continuum != ContinuumKind::None;
+        let particle_cells = match (m.interface, m.particle_cells) {
+            (Some(_), Some(_)) => {
+                return bad("method.interface and method.particle_cells are both given: give one")
+            }
+            (Some(i), None) => {
+                if i == 0 || i > cells {
+                    return bad(format!("method.interface = {i} must be within 1..{cells}"));
+                }
+                0..i
+            }
+            (None, Some([a, b])) => {
+                if a == 0 || b < a || b > cells {
+                    return bad(format!(
+                        "method.particle_cells = [{a}, {b}] must satisfy 1 <= a <= b <= {cells}"
+                    ));
+                }
+                a - 1..b
+            }
+            (None, None) if hybrid => {
+                return bad("missing key method.interface (or method.particle_cells) for a hybrid")
+            }
+            (None, None) if m.particle == ParticleKind::None => 0..0,
+            (None, None) => 0..cells,
+        };
+        Ok(Layout {
+            particle: m.particle,
+            continuum: m.continuum,
+            scheme: m.scheme,
+            particle_cells,
+            noisy_faces: m.noisy_faces,
+            handshake: m.handshake,
+            reservoir: m.reservoir,
+            coupling: m.coupling,
+            substeps: m.substeps,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+[grid]
+cells = 20
+length = 1.0
+[physics]
+model = "diffusion"
+diffusion = 1.0
+left_density = 1000.0
+right_density = 1000.0
+[method]
+particle = "lattice-walkers"
+continuum = "stochastic"
+interface = 10
+[time]
+dt_fraction = 0.05
+steps = 100
+"#;
+
+    fn err(text: &str) -> String {
+        match parse(text).and_then(|c| c.resolve()) {
+            Ok(_) => panic!("accepted:\n{text}"),
+            Err(e) => e.0,
+        }
+    }
+
+    #[test]
+    fn base_resolves() {
+        let s = parse(BASE).unwrap().resolve().unwrap();
+        let System::Diffusion(d) = s else { panic!() };
+        assert!((d.lambda() - 0.025).abs() < 1e-12);
+        assert_eq!(d.layout.particle_cells, 0..10);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = err(&BASE.replace("cells = 20", "cells = 20\ncelss = 3"));
+        assert!(e.contains("celss") && e.contains("[grid]"), "{e}");
+        assert!(!e.contains('\n'));
+        let e = err(&BASE.replace("diffusion = 1.0\n", ""));
+        assert!(e.contains("physics.diffusion"), "{e}");
+        let e = err(&BASE.replace("cells = 20", "cells = 0"));
+        assert!(e.contains("grid.cells"), "{e}");
+        let e = err(&BASE.replace("diffusion = 1.0", "diffusion = -1.0"));
+        assert!(e.contains("physics.diffusion"), "{e}");
+        let e = err(&BASE.replace("dt_fraction = 0.05", "dt_fraction = 1.5"));
+        assert!(e.contains("time.dt") && e.contains("1/2"), "{e}");
+        let e = err(&BASE.replace("steps = 100", "steps = 0"));
+        assert!(e.contains("time.steps"), "{e}");
+        let e = err(&BASE.replace("lattice-walkers", "latice-walkers"));
+        assert!(e.contains("latice-walkers"), "{e}");
+        let e = err(&BASE.replace("left_density = 1000.0", "left_density = nan"));
+        assert!(e.contains("physics.left_density"), "{e}");
+    }
+}

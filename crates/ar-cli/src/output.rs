@@ -1,0 +1,107 @@
+//! Output files of SPEC §8, written atomically: every file is first written in full to a
+//! hidden temporary name inside the output folder and then renamed into place, and all
+//! contents are produced before the first file is written, so a failed run leaves no
+//! partial results and an interrupted write never leaves a truncated file.
+
+use anyhow::Context;
+use ndarray::Array2;
+use ndarray_npy::WriteNpyExt;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Files to write: name and contents.
+#[derive(Debug, Default)]
+pub struct Files(pub Vec<(String, Vec<u8>)>);
+
+impl Files {
+    /// Add a text file.
+    pub fn text(&mut self, name: impl Into<String>, text: String) {
+        self.0.push((name.into(), text.into_bytes()));
+    }
+
+    /// Add an `n x n` matrix (row-major) as `NAME.csv` (no header) and `NAME.npy`.
+    pub fn matrix(&mut self, name: &str, n: usize, data: &[f64]) -> anyhow::Result<()> {
+        let mut s = String::with_capacity(n * n * 12);
+        for i in 0..n {
+            for j in 0..n {
+                if j > 0 {
+                    s.push(',');
+                }
+                write!(s, "{}", data[i * n + j]).expect("write to string");
+            }
+            s.push('\n');
+        }
+        self.text(format!("{name}.csv"), s);
+        let a = Array2::from_shape_vec((n, n), data.to_vec())?;
+        let mut buf = Vec::new();
+        a.write_npy(&mut buf).context("encoding .npy")?;
+        self.0.push((format!("{name}.npy"), buf));
+        Ok(())
+    }
+
+    /// Write every file into `dir` (created if needed), each atomically.
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (name, bytes) in &self.0 {
+            write_atomic(&dir.join(name), bytes)?;
+        }
+        Ok(())
+    }
+}
+
+/// Write `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming into {}", path.display()))?;
+    Ok(())
+}
+
+/// One row of a profile file (`density.csv`, `velocity.csv`).
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    /// Mean and its error (`NaN` error for theory files).
+    pub mean: (f64, f64),
+    /// Variance and its error.
+    pub var: (f64, f64),
+    /// Theory mean and variance, when the system has exact theory.
+    pub theory: Option<(f64, f64)>,
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        // An unavailable error (a single batch) is written as an empty field, never NaN.
+        String::new()
+    }
+}
+
+/// A profile file: `cell,x,region,mean,mean_err,var,var_err[,theory_mean,theory_var]`, cells
+/// 1-based (the article's numbering); `with_errors = false` leaves the error columns out
+/// (files written by `arsim theory`).
+pub fn profile_csv(x: &[f64], regions: &[&str], rows: &[Row], with_errors: bool) -> String {
+    let theory = rows.iter().any(|r| r.theory.is_some());
+    let mut s = String::from(if with_errors { "cell,x,region,mean,mean_err,var,var_err" } else { "cell,x,region,mean,var" });
+    if theory {
+        s.push_str(",theory_mean,theory_var");
+    }
+    s.push('\n');
+    for (i, r) in rows.iter().enumerate() {
+        if with_errors {
+            write!(s, "{},{},{},{},{},{},{}", i + 1, x[i], regions[i], r.mean.0, num(r.mean.1), r.var.0, num(r.var.1))
+        } else {
+            write!(s, "{},{},{},{},{}", i + 1, x[i], regions[i], r.mean.0, r.var.0)
+        }
+        .expect("write to string");
+        if let Some((m, v)) = r.theory {
+            write!(s, ",{m},{v}").expect("write to string");
+        } else if theory {
+            s.push_str(",,");
+        }
+        s.push('\n');
+    }
+    s
+}

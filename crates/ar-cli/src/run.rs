@@ -1,0 +1,214 @@
+//! Running replicas of a system and accumulating their statistics.
+//!
+//! Each replica has its own streams derived from `(seed, replica)`, replicas run on a rayon
+//! pool of the requested size, and their statistics are merged in replica order, so the
+//! result is bit-identical for any thread count.
+
+use crate::config::System;
+use ar_core::stats::CovarianceStats;
+use ar_coupling::{diffusion::DiffusionRun, train::TrainRun, CouplingError, MassBalance, Simulation, Streams};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::time::Instant;
+
+/// Batches per replica for batch-means errors.
+pub const BATCHES: u64 = 32;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Master seed.
+    pub seed: u64,
+    /// Replica indices to run (half-open).
+    pub replicas: Range<u64>,
+    /// Worker threads (0: rayon's default).
+    pub threads: usize,
+    /// Measured continuum steps per replica (after `burn_in`).
+    pub steps: u64,
+    /// Discarded continuum steps.
+    pub burn_in: u64,
+    /// Sample every this many steps.
+    pub sample_every: u64,
+    /// Lags (in steps) of two-time correlations.
+    pub lags: Vec<usize>,
+    /// Show a progress bar (only drawn on a terminal).
+    pub progress: bool,
+}
+
+/// Merged statistics of all replicas.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Cell densities (passengers per train for the train model).
+    pub density: CovarianceStats,
+    /// Train velocities (train model only).
+    pub velocity: Option<CovarianceStats>,
+    /// Per lag: statistics of the stacked vector `[x(t), x(t - lag)]` (dimension `2 M`;
+    /// its off-diagonal block is the two-time correlation). Densities, then velocities.
+    pub lagged: Vec<(usize, CovarianceStats, Option<CovarianceStats>)>,
+    /// Mass books of each replica.
+    pub balances: Vec<MassBalance>,
+    /// Negative-density events, summed.
+    pub negative_events: u64,
+    /// Samples left out of the velocity statistics because a train was empty.
+    pub invalid_samples: u64,
+    /// Wall time in seconds.
+    pub wall_seconds: f64,
+}
+
+/// Build replica `replica` of a system.
+///
+/// # Errors
+/// The coupler's construction error.
+pub fn build(sys: &System, seed: u64, replica: u64) -> Result<Box<dyn Simulation + Send>, CouplingError> {
+    Ok(match sys {
+        System::Diffusion(s) => Box::new(DiffusionRun::new(s, seed, replica)?),
+        System::Train(s) => Box::new(TrainRun::new(s, seed, replica)?),
+    })
+}
+
+struct Replica {
+    density: CovarianceStats,
+    velocity: Option<CovarianceStats>,
+    lagged: Vec<(usize, CovarianceStats, Option<CovarianceStats>)>,
+    balance: MassBalance,
+    negative: u64,
+    invalid: u64,
+}
+
+fn run_replica(sys: &System, opt: &RunOptions, replica: u64, bar: &ProgressBar) -> Result<Replica, CouplingError> {
+    let m = sys.cells();
+    let train = matches!(sys, System::Train(_));
+    let mut sim = build(sys, opt.seed, replica)?;
+    let mut rngs = Streams::new(opt.seed, replica);
+    let samples = opt.steps / opt.sample_every;
+    let batch = CovarianceStats::batch_len_for(samples, BATCHES);
+    let mut density = CovarianceStats::new(m, batch);
+    let mut velocity = train.then(|| CovarianceStats::new(m, batch));
+    let max_lag = opt.lags.iter().copied().max().unwrap_or(0);
+    let mut lagged: Vec<_> = opt
+        .lags
+        .iter()
+        .map(|&k| (k, CovarianceStats::new(2 * m, batch), train.then(|| CovarianceStats::new(2 * m, batch))))
+        .collect();
+    let width = sim.observables();
+    // Ring buffer of the last `max_lag + 1` observations (and their validity).
+    let mut ring = vec![0.0; (max_lag + 1) * width];
+    let mut valid_ring = vec![false; max_lag + 1];
+    let mut obs = vec![0.0; width];
+    let mut stacked = vec![0.0; 2 * m];
+    let mut invalid = 0;
+    let tick = 4096u64;
+    let total = opt.burn_in + opt.steps;
+    for step in 1..=total {
+        sim.step(&mut rngs);
+        if step % tick == 0 {
+            bar.inc(tick);
+        }
+        let measuring = step > opt.burn_in;
+        let sample = measuring && (step - opt.burn_in) % opt.sample_every == 0;
+        if max_lag == 0 && !sample {
+            continue;
+        }
+        let valid = sim.observe(&mut obs);
+        let slot = (step as usize) % (max_lag + 1);
+        if max_lag > 0 {
+            ring[slot * width..(slot + 1) * width].copy_from_slice(&obs);
+            valid_ring[slot] = valid;
+        }
+        if !sample {
+            continue;
+        }
+        density.push(&obs[..m]);
+        if let Some(v) = velocity.as_mut() {
+            if valid {
+                v.push(&obs[m..2 * m]);
+            } else {
+                invalid += 1;
+            }
+        }
+        for (k, ld, lv) in lagged.iter_mut() {
+            // Only lags whose earlier sample lies in the measured part.
+            if step - opt.burn_in <= *k as u64 {
+                continue;
+            }
+            let old = (step as usize - *k) % (max_lag + 1);
+            let past = &ring[old * width..(old + 1) * width];
+            stacked[..m].copy_from_slice(&obs[..m]);
+            stacked[m..].copy_from_slice(&past[..m]);
+            ld.push(&stacked);
+            if let Some(lv) = lv.as_mut() {
+                if valid && valid_ring[old] {
+                    stacked[..m].copy_from_slice(&obs[m..2 * m]);
+                    stacked[m..].copy_from_slice(&past[m..2 * m]);
+                    lv.push(&stacked);
+                }
+            }
+        }
+    }
+    bar.inc(total % tick);
+    density.finish();
+    if let Some(v) = velocity.as_mut() {
+        v.finish();
+    }
+    for (_, ld, lv) in lagged.iter_mut() {
+        ld.finish();
+        if let Some(lv) = lv.as_mut() {
+            lv.finish();
+        }
+    }
+    Ok(Replica { density, velocity, lagged, balance: sim.balance(), negative: sim.negative_events(), invalid })
+}
+
+/// Run the replicas and merge them in replica order.
+///
+/// # Errors
+/// A construction error (the config was validated before, so this is rare), or a thread
+/// pool that cannot be built.
+pub fn run(sys: &System, opt: &RunOptions) -> Result<RunResult, anyhow::Error> {
+    let start = Instant::now();
+    let n = opt.replicas.end - opt.replicas.start;
+    let bar = if opt.progress {
+        let b = ProgressBar::new(n * (opt.burn_in + opt.steps));
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {percent:>3}% steps {human_pos}/{human_len} eta {eta}")
+                .expect("valid template"),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opt.threads).build()?;
+    let reps: Vec<Result<Replica, CouplingError>> =
+        pool.install(|| opt.replicas.clone().into_par_iter().map(|r| run_replica(sys, opt, r, &bar)).collect());
+    bar.finish_and_clear();
+    let mut it = reps.into_iter();
+    let first = it.next().expect("at least one replica")?;
+    let mut out = RunResult {
+        density: first.density,
+        velocity: first.velocity,
+        lagged: first.lagged,
+        balances: vec![first.balance],
+        negative_events: first.negative,
+        invalid_samples: first.invalid,
+        wall_seconds: 0.0,
+    };
+    for r in it {
+        let r = r?;
+        out.density.merge(&r.density);
+        if let (Some(a), Some(b)) = (out.velocity.as_mut(), r.velocity.as_ref()) {
+            a.merge(b);
+        }
+        for (a, b) in out.lagged.iter_mut().zip(&r.lagged) {
+            a.1.merge(&b.1);
+            if let (Some(x), Some(y)) = (a.2.as_mut(), b.2.as_ref()) {
+                x.merge(y);
+            }
+        }
+        out.balances.push(r.balance);
+        out.negative_events += r.negative;
+        out.invalid_samples += r.invalid;
+    }
+    out.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(out)
+}

@@ -1,0 +1,44 @@
+//! The exact theory of a config, in the shape the output files need.
+
+use crate::config::System;
+
+/// Exact stationary moments of a system.
+#[derive(Debug, Clone)]
+pub struct Theory {
+    /// Mean cell densities (passengers per train for the train model).
+    pub density_mean: Vec<f64>,
+    /// Their covariance, row-major `M x M`.
+    pub density_cov: Vec<f64>,
+    /// Mean velocities (train model).
+    pub velocity_mean: Option<Vec<f64>>,
+    /// Velocity covariance (train model).
+    pub velocity_cov: Option<Vec<f64>>,
+    /// Per lag `k`: `<d rho(t + k) d rho(t)^T>` (and velocities), row-major.
+    pub lags: Vec<(usize, Vec<f64>, Option<Vec<f64>>)>,
+    /// Relative residual of the Lyapunov solve.
+    pub residual: f64,
+    /// Which solver answered.
+    pub solver: String,
+    /// What the theory is (exact, linear-noise approximation, stand-in).
+    pub note: String,
+}
+
+/// The exact theory of `sys`, or the plain reason why there is none.
+pub fn exact(sys: &System, lags: &[usize]) -> Result<Theory, String> {
+    match sys {
+        System::Diffusion(d) => {
+            let s = ar_theory::diffusion(d).map_err(|e| e.to_string())?;
+            Ok(Theory {
+                lags: lags.iter().map(|&k| (k, s.lag(k), None)).collect(),
+                density_mean: s.mean.clone(),
+                density_cov: s.cov.clone(),
+                velocity_mean: None,
+                velocity_cov: None,
+                residual: s.residual,
+                solver: s.solver.to_string(),
+                note: s.note.to_string(),
+            })
+        }
+        System::Train(_) => Err("train theory is not wired into the CLI yet".into()),
+    }
+}

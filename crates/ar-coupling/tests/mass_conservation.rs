@@ -1,0 +1,90 @@
+//! Deterministic invariants of the diffusion hybrid: exact mass books for random grids,
+//! interface positions, fills, schemes, couplings, substeps and seeds; counts never
+//! negative (they are unsigned, so the check is that no step underflows or panics).
+
+use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+use ar_core::{Fill, Grid};
+use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
+use proptest::prelude::*;
+
+fn system(
+    cells: usize,
+    a: usize,
+    b: usize,
+    particle: ParticleKind,
+    continuum: ContinuumKind,
+    scheme: Scheme,
+    reflux: bool,
+    k: usize,
+    fills: (bool, bool),
+    lambda: f64,
+) -> DiffusionSystem {
+    let grid = Grid::new(cells, 1.0).unwrap();
+    let dx = grid.dx();
+    let particle_cells = match (particle, continuum) {
+        (ParticleKind::None, _) => 0..0,
+        (_, ContinuumKind::None) => 0..cells,
+        _ => a..b,
+    };
+    let coupling = if reflux { Coupling::Reflux } else { Coupling::ParticlesFirst };
+    let fill = |r: bool| if r { Fill::Rounded } else { Fill::Poisson };
+    DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: 400.0,
+        right_density: 900.0,
+        dt: lambda * dx * dx,
+        layout: Layout {
+            particle,
+            continuum,
+            scheme,
+            particle_cells,
+            noisy_faces: None,
+            handshake: fill(fills.0),
+            reservoir: fill(fills.1),
+            coupling,
+            substeps: if reflux { k } else { 1 },
+        },
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #[test]
+    fn mass_books_balance_exactly(
+        cells in 3usize..16,
+        cut in (0.0f64..1.0, 0.0f64..1.0),
+        kind in 0usize..3,
+        cont in 0usize..3,
+        cn in any::<bool>(),
+        reflux in any::<bool>(),
+        k in 1usize..5,
+        fills in (any::<bool>(), any::<bool>()),
+        seed in any::<u64>(),
+    ) {
+        let particle = [ParticleKind::LatticeWalkers, ParticleKind::GaussianWalkers, ParticleKind::None][kind];
+        let continuum = [ContinuumKind::Stochastic, ContinuumKind::Deterministic, ContinuumKind::None][cont];
+        prop_assume!(!(particle == ParticleKind::None && continuum == ContinuumKind::None));
+        // A particle block [a, b) strictly inside or touching one side, leaving continuum cells.
+        let mut a = (cut.0 * (cells - 1) as f64) as usize;
+        let mut b = a + 1 + (cut.1 * (cells - a - 1) as f64) as usize;
+        if a == 0 && b == cells { b -= 1; }
+        if b <= a { a = 0; b = 1; }
+        let scheme = if cn { Scheme::CrankNicolson } else { Scheme::Explicit };
+        // lambda_c = K * lambda must stay <= 1/2 for the explicit continuum.
+        let lambda = if cn { 0.2 } else { 0.45 / k as f64 };
+        let sys = system(cells, a, b, particle, continuum, scheme, reflux, k, fills, lambda);
+        prop_assert!(sys.validate().is_ok(), "{:?}", sys.validate());
+        let mut run = DiffusionRun::new(&sys, seed, 0).unwrap();
+        let mut rngs = Streams::new(seed, 0);
+        let mut obs = vec![0.0; cells];
+        for _ in 0..60 {
+            run.step(&mut rngs);
+            run.observe(&mut obs);
+            prop_assert!(obs.iter().all(|x| x.is_finite()));
+        }
+        let bal = run.balance();
+        let scale = bal.initial.abs() + bal.left_in + bal.left_out + bal.right_in + bal.right_out;
+        prop_assert!(bal.discrepancy().abs() <= 1e-9 * scale, "{bal:?} discrepancy {}", bal.discrepancy());
+    }
+}

@@ -1,0 +1,33 @@
+use thiserror::Error;
+
+/// Why a particle method could not be built. Every message names the config key and the
+/// limit, so the CLI can print it as it is.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ParticleError {
+    /// A parameter out of its range.
+    #[error("{key} = {value} {limit}")]
+    OutOfRange {
+        /// Config key (or parameter name), e.g. `time.dt`.
+        key: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What it must satisfy, e.g. `must be positive and finite`.
+        limit: String,
+    },
+    /// An initial cell density that is negative or not finite.
+    #[error("initial density of cell {cell} = {value} must be non-negative and finite")]
+    InitialDensity {
+        /// 0-based cell of the block.
+        cell: usize,
+        /// The offending density.
+        value: f64,
+    },
+    /// An initial walker position outside the block `[0, cells dx)`.
+    #[error("walker position {value} lies outside the block [0, {length})")]
+    Position {
+        /// The offending position.
+        value: f64,
+        /// The block length `cells dx`.
+        length: f64,
+    },
+}

@@ -1,0 +1,232 @@
+//! Gaussian walkers: independent walkers at real positions, the article's particle method
+//! (docs/algorithms.md, "Gaussian walkers").
+
+use crate::walkers::FillSampler;
+use crate::{ParticleError, WalkerParams};
+use ar_core::{Crossings, Fill, ParticleMethod};
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+/// Walkers at real positions in `[0, n dx)`; each step every walker moves by
+/// `sigma N(0, 1)`, `sigma = sqrt(2 D dt)`.
+///
+/// Each reservoir is a band of `nb = max(1, ceil(6 sigma / dx))` cells beyond its end face,
+/// refilled every step: each band cell gets a count by the edge's fill rule with mean
+/// `g dx`, positions uniform in the cell. Block walkers that end at `x < 0` leave left,
+/// at `x >= n dx` leave right; band walkers that end inside `[0, n dx)` join, the others
+/// are discarded. Counts are binned after the move (cell `floor(x / dx)`, computed as
+/// `x * (1/dx)` and capped at `n - 1`).
+///
+/// Draw order (value stability): one normal per block walker in storage order, then the
+/// left band cells `k = 0..nb` outwards (count, then per walker a uniform and a normal),
+/// then the right band likewise. Leavers are removed by stable compaction and joiners
+/// appended, so storage order is deterministic.
+#[derive(Debug, Clone)]
+pub struct GaussianWalkers {
+    params: WalkerParams,
+    sigma: f64,
+    band: usize,
+    length: f64,
+    inv_dx: f64,
+    positions: Vec<f64>,
+    counts: Vec<u64>,
+    left: FillSampler,
+    right: FillSampler,
+}
+
+impl GaussianWalkers {
+    /// A block whose cell `i` holds `fill.sample(initial_density[i] * dx)` walkers at
+    /// positions uniform in the cell.
+    ///
+    /// # Errors
+    /// [`ParticleError::OutOfRange`] for no cells or a `dx`, `D` or `dt` that is not positive
+    /// and finite; [`ParticleError::InitialDensity`] for a negative or non-finite density.
+    ///
+    /// # Panics
+    /// If `initial_density.len() != params.cells`.
+    #[track_caller]
+    pub fn new<R: Rng + ?Sized>(
+        params: WalkerParams,
+        initial_density: &[f64],
+        fill: Fill,
+        rng: &mut R,
+    ) -> Result<Self, ParticleError> {
+        params.validate()?;
+        params.validate_density(initial_density)?;
+        let dx = params.dx;
+        let length = params.length();
+        let mut positions = Vec::new();
+        for (i, &rho) in initial_density.iter().enumerate() {
+            for _ in 0..fill.sample(rho * dx, rng) {
+                // (i + U) dx can round up to (i + 1) dx; at the far end keep it inside.
+                let x = (i as f64 + rng.random::<f64>()) * dx;
+                positions.push(if x < length {
+                    x
+                } else {
+                    f64::from_bits(length.to_bits() - 1)
+                });
+            }
+        }
+        Self::from_positions(params, positions)
+    }
+
+    /// A block with walkers at the given positions.
+    ///
+    /// # Errors
+    /// As [`GaussianWalkers::new`], and [`ParticleError::Position`] for a position outside
+    /// `[0, cells dx)`.
+    pub fn from_positions(
+        params: WalkerParams,
+        mut positions: Vec<f64>,
+    ) -> Result<Self, ParticleError> {
+        params.validate()?;
+        let length = params.length();
+        if let Some(&value) = positions.iter().find(|&&x| !(0.0..length).contains(&x)) {
+            return Err(ParticleError::Position { value, length });
+        }
+        let sigma = params.sigma();
+        let band = ((6.0 * sigma / params.dx).ceil() as usize).max(1);
+        // Head room for the fluctuating population, so that steps rarely reallocate.
+        positions.reserve(positions.len() / 4 + 1024);
+        let mut walkers = Self {
+            params,
+            sigma,
+            band,
+            length,
+            inv_dx: 1.0 / params.dx,
+            positions,
+            counts: vec![0; params.cells],
+            left: FillSampler::new(params.left_fill),
+            right: FillSampler::new(params.right_fill),
+        };
+        walkers.rebin();
+        Ok(walkers)
+    }
+
+    /// The parameters the block was built with.
+    pub fn params(&self) -> &WalkerParams {
+        &self.params
+    }
+
+    /// `sigma = sqrt(2 D dt)`.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// Cells in each reservoir band, `nb = max(1, ceil(6 sigma / dx))`.
+    pub fn band_cells(&self) -> usize {
+        self.band
+    }
+
+    /// Walker positions, in `[0, cells dx)`.
+    pub fn positions(&self) -> &[f64] {
+        &self.positions
+    }
+
+    /// The cell that position `x` (inside the block) is binned into.
+    #[inline]
+    pub fn cell_of(&self, x: f64) -> usize {
+        ((x * self.inv_dx) as usize).min(self.counts.len() - 1)
+    }
+
+    fn rebin(&mut self) {
+        self.counts.iter_mut().for_each(|c| *c = 0);
+        for i in 0..self.positions.len() {
+            let c = self.cell_of(self.positions[i]);
+            self.counts[c] += 1;
+        }
+    }
+
+    /// The step with the normal deviates drawn by `normal` (tests script them).
+    #[inline]
+    pub(crate) fn step_with<R, N>(
+        &mut self,
+        left: f64,
+        right: f64,
+        rng: &mut R,
+        mut normal: N,
+    ) -> Crossings
+    where
+        R: Rng + ?Sized,
+        N: FnMut(&mut R) -> f64,
+    {
+        let (sigma, length, inv_dx, dx) = (self.sigma, self.length, self.inv_dx, self.params.dx);
+        let last = self.counts.len() - 1;
+        let counts = &mut self.counts[..];
+        counts.iter_mut().for_each(|c| *c = 0);
+        let mut out = Crossings::default();
+
+        // Block walkers: move, count leavers, compact the stayers, bin.
+        let mut kept = 0;
+        for j in 0..self.positions.len() {
+            let x = self.positions[j] + sigma * normal(rng);
+            if x < 0.0 {
+                out.left_out += 1;
+            } else if x >= length {
+                out.right_out += 1;
+            } else {
+                self.positions[kept] = x;
+                kept += 1;
+                counts[((x * inv_dx) as usize).min(last)] += 1;
+            }
+        }
+        self.positions.truncate(kept);
+
+        // Reservoir bands: band cell k spans [-(k+1) dx, -k dx) on the left and
+        // [L + k dx, L + (k+1) dx) on the right.
+        for (side, g) in [(0, left), (1, right)] {
+            let sampler = if side == 0 {
+                &mut self.left
+            } else {
+                &mut self.right
+            };
+            let mut joined = 0;
+            for k in 0..self.band {
+                let lo = if side == 0 {
+                    -((k + 1) as f64)
+                } else {
+                    (last + 1 + k) as f64
+                };
+                for _ in 0..sampler.sample(g * dx, rng) {
+                    let u: f64 = rng.random();
+                    let x = (lo + u) * dx + sigma * normal(rng);
+                    if (0.0..length).contains(&x) {
+                        self.positions.push(x);
+                        counts[((x * inv_dx) as usize).min(last)] += 1;
+                        joined += 1;
+                    }
+                }
+            }
+            if side == 0 {
+                out.left_in = joined;
+            } else {
+                out.right_in = joined;
+            }
+        }
+        out
+    }
+}
+
+impl ParticleMethod for GaussianWalkers {
+    fn cells(&self) -> usize {
+        self.counts.len()
+    }
+
+    fn dx(&self) -> f64 {
+        self.params.dx
+    }
+
+    fn counts(&self) -> &[u64] {
+        &self.counts
+    }
+
+    fn total(&self) -> u64 {
+        self.positions.len() as u64
+    }
+
+    /// One step with reservoir (or handshake) densities `left`, `right` filling the bands
+    /// (negative or NaN densities send no walkers, as [`Fill::sample`]).
+    fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
+        self.step_with(left, right, rng, |r| r.sample(StandardNormal))
+    }
+}

@@ -1,0 +1,193 @@
+//! Lattice walkers: integer cell counts, one multinomial draw per cell and step
+//! (docs/algorithms.md, "Lattice walkers").
+
+use crate::walkers::{BinomialTable, FillSampler};
+use crate::{ParticleError, WalkerParams};
+use ar_core::{Crossings, Fill, ParticleMethod};
+use rand::Rng;
+
+/// Walkers on the lattice of cell centres: in one step of `dt` every walker hops right with
+/// probability `lambda = D dt / dx^2`, left with probability `lambda`, or stays.
+///
+/// Only the counts matter, so a step draws, for each cell `i`,
+/// `R_i ~ Bin(N_i, lambda)` and `L_i ~ Bin(N_i - R_i, lambda / (1 - lambda))` (together the
+/// multinomial `(lambda, lambda, 1 - 2 lambda)`), and injects from each reservoir cell
+/// `E ~ Poisson(lambda g dx)` (fill `poisson`) or `E ~ Bin(floor(g dx + U), lambda)` (fill
+/// `rounded`). Then `N_i' = N_i - R_i - L_i + R_{i-1} + L_{i+1}` with `R_{-1} = E_L`,
+/// `L_n = E_R`. The cost of a step is independent of the number of walkers per cell, and
+/// its mean is exactly the explicit finite-difference scheme: `E[N'] = (I + lambda Lap_D) N
+/// + b` (SPEC §2).
+///
+/// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `R_i, L_i` for
+/// `i = 0..n`; a draw whose count is `0` is skipped.
+#[derive(Debug, Clone)]
+pub struct LatticeWalkers {
+    params: WalkerParams,
+    lambda: f64,
+    counts: Vec<u64>,
+    hop_right: BinomialTable,
+    hop_left: BinomialTable,
+    left: FillSampler,
+    right: FillSampler,
+}
+
+impl LatticeWalkers {
+    /// A block whose cell `i` holds `fill.sample(initial_density[i] * dx)` walkers.
+    ///
+    /// # Errors
+    /// [`ParticleError::OutOfRange`] for no cells, a `dx`, `D` or `dt` that is not positive
+    /// and finite, or `2 lambda > 1` (key `time.dt`, with the limit `dt_max = dx^2 / (2 D)`);
+    /// [`ParticleError::InitialDensity`] for a negative or non-finite density.
+    ///
+    /// # Panics
+    /// If `initial_density.len() != params.cells`.
+    #[track_caller]
+    pub fn new<R: Rng + ?Sized>(
+        params: WalkerParams,
+        initial_density: &[f64],
+        fill: Fill,
+        rng: &mut R,
+    ) -> Result<Self, ParticleError> {
+        params.validate()?;
+        params.validate_density(initial_density)?;
+        let counts = initial_density
+            .iter()
+            .map(|&rho| fill.sample(rho * params.dx, rng))
+            .collect();
+        Self::from_counts(params, counts)
+    }
+
+    /// A block with the given walker counts (one per cell).
+    ///
+    /// # Errors
+    /// As [`LatticeWalkers::new`], except the density check.
+    ///
+    /// # Panics
+    /// If `counts.len() != params.cells`.
+    #[track_caller]
+    pub fn from_counts(params: WalkerParams, counts: Vec<u64>) -> Result<Self, ParticleError> {
+        params.validate()?;
+        assert_eq!(
+            counts.len(),
+            params.cells,
+            "{} counts for {} cells",
+            counts.len(),
+            params.cells
+        );
+        let lambda = params.lambda();
+        if 2.0 * lambda > 1.0 {
+            let dt_max = params.dx * params.dx / (2.0 * params.diffusion);
+            return Err(ParticleError::OutOfRange {
+                key: "time.dt",
+                value: params.dt,
+                limit: format!(
+                    "exceeds the lattice-walker limit dt_max = dx^2 / (2 D) = {dt_max} (lambda = {lambda} > 1/2: hop probabilities 2 lambda must not exceed 1)"
+                ),
+            });
+        }
+        Ok(Self {
+            params,
+            lambda,
+            counts,
+            hop_right: BinomialTable::new(lambda),
+            // lambda <= 1/2 keeps this in [0, 1]; at lambda = 1/2 every non-right hop goes left.
+            hop_left: BinomialTable::new((lambda / (1.0 - lambda)).min(1.0)),
+            left: FillSampler::new(params.left_fill),
+            right: FillSampler::new(params.right_fill),
+        })
+    }
+
+    /// The parameters the block was built with.
+    pub fn params(&self) -> &WalkerParams {
+        &self.params
+    }
+
+    /// The hop probability `lambda = D dt / dx^2`.
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+
+    /// Walkers injected from one reservoir cell of density `g`.
+    #[inline]
+    fn inject<R: Rng + ?Sized>(
+        sampler: &mut FillSampler,
+        fill: Fill,
+        hop: &BinomialTable,
+        lambda: f64,
+        g: f64,
+        dx: f64,
+        rng: &mut R,
+    ) -> u64 {
+        match fill {
+            // A Poisson(g dx) reservoir thinned by lambda is Poisson(lambda g dx).
+            Fill::Poisson => sampler.poisson(lambda * g * dx, rng),
+            Fill::Rounded => {
+                let n = sampler.sample(g * dx, rng);
+                hop.sample(n, rng)
+            }
+        }
+    }
+}
+
+impl ParticleMethod for LatticeWalkers {
+    fn cells(&self) -> usize {
+        self.counts.len()
+    }
+
+    fn dx(&self) -> f64 {
+        self.params.dx
+    }
+
+    fn counts(&self) -> &[u64] {
+        &self.counts
+    }
+
+    /// One step with reservoir densities `left`, `right` (negative or NaN densities inject
+    /// nothing, as [`Fill::sample`]).
+    fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
+        let (lambda, dx) = (self.lambda, self.params.dx);
+        let e_l = Self::inject(
+            &mut self.left,
+            self.params.left_fill,
+            &self.hop_right,
+            lambda,
+            left,
+            dx,
+            rng,
+        );
+        let e_r = Self::inject(
+            &mut self.right,
+            self.params.right_fill,
+            &self.hop_right,
+            lambda,
+            right,
+            dx,
+            rng,
+        );
+        // One pass, in place: cell i-1 is final once L_i is known. `arrive` is R_{i-1},
+        // `pending` is stay_{i-1} + R_{i-2}, waiting for L_i.
+        let mut arrive = e_l;
+        let mut pending = 0;
+        let mut left_out = 0;
+        for i in 0..self.counts.len() {
+            let n = self.counts[i];
+            let r = self.hop_right.sample(n, rng);
+            let l = self.hop_left.sample(n - r, rng);
+            if i == 0 {
+                left_out = l;
+            } else {
+                self.counts[i - 1] = pending + l;
+            }
+            pending = n - r - l + arrive;
+            arrive = r;
+        }
+        let last = self.counts.len() - 1;
+        self.counts[last] = pending + e_r;
+        Crossings {
+            left_in: e_l,
+            left_out,
+            right_in: e_r,
+            right_out: arrive,
+        }
+    }
+}

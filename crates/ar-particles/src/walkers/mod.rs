@@ -1,0 +1,15 @@
+//! What both walker methods share: their parameters and the cached samplers of the hot
+//! loops.
+
+mod params;
+mod sampler;
+
+pub use params::WalkerParams;
+pub(crate) use sampler::{BinomialTable, FillSampler};
+
+#[cfg(test)]
+mod gaussian_tests;
+#[cfg(test)]
+mod lattice_tests;
+#[cfg(test)]
+mod props;

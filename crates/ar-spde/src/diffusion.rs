@@ -1,0 +1,116 @@
+use crate::crank_nicolson::CrankNicolson;
+use crate::noise::{AllFaces, MaskKind, NoFaces, SomeFaces};
+use crate::params::Coeffs;
+use crate::{explicit, DiffusionParams, SpdeError};
+use ar_core::system::Scheme;
+use ar_core::{ContinuumMethod, Edge};
+use rand::Rng;
+
+/// A finite-volume diffusion block, deterministic or fluctuating, explicit or
+/// Crank–Nicolson (SPEC §3; the exact step is docs/algorithms.md "Continuum diffusion").
+///
+/// Built once by [`Diffusion::new`], which validates everything; a
+/// [`step`](ContinuumMethod::step) never fails and never allocates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diffusion {
+    params: DiffusionParams,
+    coeffs: Coeffs,
+    mask: MaskKind,
+    rho: Vec<f64>,
+    /// `Some` for the Crank–Nicolson scheme.
+    cn: Option<CrankNicolson>,
+    negative: u64,
+}
+
+impl Diffusion {
+    /// A block with parameters `params` and initial densities `initial` (one per cell).
+    ///
+    /// # Errors
+    /// Whatever [`DiffusionParams::validate`] rejects; [`SpdeError::InitialLength`] unless
+    /// `initial.len() == params.cells`; [`SpdeError::NonFiniteInitial`] for a density that is
+    /// not finite. Negative initial densities are allowed.
+    pub fn new(params: DiffusionParams, initial: &[f64]) -> Result<Self, SpdeError> {
+        params.validate()?;
+        if initial.len() != params.cells {
+            return Err(SpdeError::InitialLength { cells: params.cells, got: initial.len() });
+        }
+        if let Some((cell, &value)) = initial.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SpdeError::NonFiniteInitial { cell, value });
+        }
+        let cn = match params.scheme {
+            Scheme::Explicit => None,
+            Scheme::CrankNicolson => Some(CrankNicolson::new(params.cells, params.lambda())),
+        };
+        Ok(Self {
+            coeffs: Coeffs::new(&params),
+            mask: MaskKind::of(&params.noisy),
+            rho: initial.to_vec(),
+            cn,
+            negative: 0,
+            params,
+        })
+    }
+
+    /// The parameters the block was built with.
+    pub fn params(&self) -> &DiffusionParams {
+        &self.params
+    }
+
+    /// `lambda = D dt / dx^2` of the continuum step.
+    pub fn lambda(&self) -> f64 {
+        self.params.lambda()
+    }
+}
+
+impl ContinuumMethod for Diffusion {
+    fn cells(&self) -> usize {
+        self.params.cells
+    }
+
+    fn dx(&self) -> f64 {
+        self.params.dx
+    }
+
+    fn dt(&self) -> f64 {
+        self.params.dt
+    }
+
+    fn densities(&self) -> &[f64] {
+        &self.rho
+    }
+
+    /// Add `mass` particles to cell `i`: `rho_i += mass / dx`.
+    ///
+    /// # Panics
+    /// If `i >= cells`.
+    #[track_caller]
+    fn add_mass(&mut self, i: usize, mass: f64) {
+        assert!(i < self.rho.len(), "add_mass: cell {i} outside the block of {} cells", self.rho.len());
+        self.rho[i] += mass / self.params.dx;
+    }
+
+    /// One step of `dt` with `left` and `right` beyond the end faces (see the crate docs).
+    ///
+    /// Draws one standard normal per noisy face whose edge is not a Transfer, in face order
+    /// `0..=cells`; a deterministic block draws nothing.
+    fn step<R: Rng + ?Sized>(&mut self, left: Edge, right: Edge, rng: &mut R) -> (f64, f64) {
+        let rho = &mut self.rho[..];
+        let k = &self.coeffs;
+        let (l, r, negative) = match (&mut self.cn, self.mask) {
+            (None, MaskKind::None) => explicit::step(rho, k, &NoFaces, left, right, rng),
+            (None, MaskKind::All) => explicit::step(rho, k, &AllFaces, left, right, rng),
+            (None, MaskKind::Some) => {
+                explicit::step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng)
+            }
+            (Some(cn), MaskKind::None) => cn.step(rho, k, &NoFaces, left, right, rng),
+            (Some(cn), MaskKind::All) => cn.step(rho, k, &AllFaces, left, right, rng),
+            (Some(cn), MaskKind::Some) => cn.step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng),
+        };
+        self.negative += negative;
+        (l, r)
+    }
+
+    fn negative_events(&self) -> u64 {
+        self.negative
+    }
+}

@@ -1,0 +1,153 @@
+use crate::SpdeError;
+use ar_core::system::Scheme;
+
+/// Parameters of one continuum diffusion block (SPEC §3, docs/algorithms.md "Continuum
+/// diffusion").
+///
+/// The block has `cells` cells numbered locally `0..cells` and `cells + 1` faces; face `f`
+/// separates cells `f - 1` and `f`, faces `0` and `cells` are its end faces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiffusionParams {
+    /// Number of cells `n` of the block.
+    pub cells: usize,
+    /// Cell width `dx`.
+    pub dx: f64,
+    /// Diffusion coefficient `D`.
+    pub diffusion: f64,
+    /// The continuum's time step `dt_c`.
+    pub dt: f64,
+    /// Time scheme of the diffusive part.
+    pub scheme: Scheme,
+    /// Noise flag of every local face `0..=cells` (length `cells + 1`): face `f` carries the
+    /// white flux noise iff `noisy[f]` (from `Layout::face_is_noisy` of its global number).
+    /// An end face whose edge is [`Edge::Transfer`](ar_core::Edge::Transfer) never does.
+    pub noisy: Vec<bool>,
+}
+
+impl Default for DiffusionParams {
+    /// The article's stochastic block: 20 cells on `[0, 1]`, `D = 1`, explicit,
+    /// `dt = dt_max / 20` (`lambda = 0.025`), every face noisy.
+    fn default() -> Self {
+        Self::stochastic(20, 0.05, 1.0, 0.05 * 0.05 / 2.0 / 20.0, Scheme::Explicit)
+    }
+}
+
+impl DiffusionParams {
+    /// A fully stochastic block: every face noisy.
+    pub fn stochastic(cells: usize, dx: f64, diffusion: f64, dt: f64, scheme: Scheme) -> Self {
+        Self { cells, dx, diffusion, dt, scheme, noisy: vec![true; cells + 1] }
+    }
+
+    /// A deterministic block (Fick's law only): no face noisy.
+    pub fn deterministic(cells: usize, dx: f64, diffusion: f64, dt: f64, scheme: Scheme) -> Self {
+        Self { cells, dx, diffusion, dt, scheme, noisy: vec![false; cells + 1] }
+    }
+
+    /// `lambda = D dt / dx^2`.
+    pub fn lambda(&self) -> f64 {
+        self.diffusion * self.dt / (self.dx * self.dx)
+    }
+
+    /// The explicit scheme's stability bound `dt_max = dx^2 / (2 D)`.
+    pub fn dt_max(&self) -> f64 {
+        self.dx * self.dx / (2.0 * self.diffusion)
+    }
+
+    /// Check every parameter once.
+    ///
+    /// # Errors
+    /// [`SpdeError::NoCells`] for `cells == 0`; [`SpdeError::NotPositive`] for a `dx`, `D` or
+    /// `dt` that is not positive and finite; [`SpdeError::ExplicitUnstable`] for the explicit
+    /// scheme with `lambda > 1/2`; [`SpdeError::NoiseMaskLength`] unless
+    /// `noisy.len() == cells + 1`.
+    pub fn validate(&self) -> Result<(), SpdeError> {
+        if self.cells == 0 {
+            return Err(SpdeError::NoCells);
+        }
+        for (key, value) in [("dx", self.dx), ("physics.diffusion", self.diffusion), ("time.dt", self.dt)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SpdeError::NotPositive { key, value });
+            }
+        }
+        let lambda = self.lambda();
+        if !lambda.is_finite() {
+            return Err(SpdeError::NotPositive { key: "time.dt", value: self.dt });
+        }
+        if self.scheme == Scheme::Explicit && lambda > 0.5 {
+            return Err(SpdeError::ExplicitUnstable { dt: self.dt, dt_max: self.dt_max(), lambda });
+        }
+        if self.noisy.len() != self.cells + 1 {
+            return Err(SpdeError::NoiseMaskLength { cells: self.cells, got: self.noisy.len() });
+        }
+        Ok(())
+    }
+}
+
+/// Coefficients of the step, precomputed once from validated parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Coeffs {
+    /// `lambda dx = D dt / dx`: Fick transfer per unit density difference (explicit).
+    pub(crate) lambda_dx: f64,
+    /// `lambda dx / 2`: the same at each of the two Crank–Nicolson time levels.
+    pub(crate) half_lambda_dx: f64,
+    /// `1 / dx`.
+    pub(crate) inv_dx: f64,
+    /// Noise amplitude `sqrt(D dt / dx)` (see [`crate::noise::face_noise`]).
+    pub(crate) amp: f64,
+}
+
+impl Coeffs {
+    pub(crate) fn new(p: &DiffusionParams) -> Self {
+        let lambda_dx = p.diffusion * p.dt / p.dx;
+        Self { lambda_dx, half_lambda_dx: 0.5 * lambda_dx, inv_dx: 1.0 / p.dx, amp: lambda_dx.sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_the_article_block() {
+        let p = DiffusionParams::default();
+        assert!(p.validate().is_ok());
+        assert!((p.lambda() - 0.025).abs() < 1e-12);
+        assert_eq!(p.noisy.len(), 21);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let good = DiffusionParams::stochastic(4, 0.1, 1.0, 0.001, Scheme::Explicit);
+        assert_eq!(DiffusionParams { cells: 0, noisy: vec![true], ..good.clone() }.validate(), Err(SpdeError::NoCells));
+        for (bad, key) in [
+            (DiffusionParams { dx: 0.0, ..good.clone() }, "dx"),
+            (DiffusionParams { diffusion: f64::NAN, ..good.clone() }, "physics.diffusion"),
+            (DiffusionParams { dt: -1.0, ..good.clone() }, "time.dt"),
+            (DiffusionParams { dt: f64::INFINITY, ..good.clone() }, "time.dt"),
+        ] {
+            match bad.validate() {
+                Err(SpdeError::NotPositive { key: k, .. }) => assert_eq!(k, key),
+                other => panic!("expected NotPositive for {key}, got {other:?}"),
+            }
+        }
+        let short = DiffusionParams { noisy: vec![true; 4], ..good.clone() };
+        assert_eq!(short.validate(), Err(SpdeError::NoiseMaskLength { cells: 4, got: 4 }));
+    }
+
+    #[test]
+    fn explicit_limit_names_time_dt_and_the_bound() {
+        // lambda = 0.5 exactly is stable; just above is not.
+        let edge = DiffusionParams::deterministic(3, 0.1, 2.0, 0.0025, Scheme::Explicit);
+        assert!((edge.lambda() - 0.5).abs() < 1e-12);
+        assert!(edge.validate().is_ok());
+        let over = DiffusionParams { dt: 0.003, ..edge.clone() };
+        let err = over.validate().unwrap_err();
+        assert!(matches!(err, SpdeError::ExplicitUnstable { .. }));
+        let msg = err.to_string();
+        assert!(msg.starts_with("time.dt"), "{msg}");
+        assert!(msg.contains("dt_max = dx^2/(2 D) = 0.0025"), "{msg}");
+        assert!(msg.contains("1/2"), "{msg}");
+        // Crank-Nicolson takes any step.
+        assert!(DiffusionParams { scheme: Scheme::CrankNicolson, dt: 1.0, ..edge }.validate().is_ok());
+    }
+}

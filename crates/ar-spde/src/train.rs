@@ -1,0 +1,302 @@
+//! The train model's continuum: passengers `n_i` and momentum `p_i = n_i v_i` per train,
+//! advanced by the article's explicit directional-flux scheme (its equation (2); SPEC §5).
+//!
+//! Across each face `f` between a left source `a` and a right source `b` (cells of the
+//! block, or what lies beyond an end face) one step of `dt` moves
+//!
+//! ```text
+//! J_right = r dt n_a + sqrt(r dt max(n_a, 0)) xi_1,
+//! J_left  = r dt n_b + sqrt(r dt max(n_b, 0)) xi_2,      r = 1/(2 tau),  xi ~ N(0,1) iid,
+//! F_f = J_right - J_left,    G_f = v_a J_right - v_b J_left        (G = v F),
+//! n_i += F_i - F_{i+1},      p_i += G_i - G_{i+1},
+//! ```
+//!
+//! with the noise terms only on noisy faces (`stochastic`; none for `deterministic`; some
+//! for the half-stochastic stand-in). `v = p/n`; a source with `n <= 0` carries no momentum
+//! (`v := 0`) and is counted. Explicit only: `dt <= tau`, so that a train never sends more
+//! than its passengers (`2 r dt <= 1`).
+
+use crate::SpdeError;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// What lies beyond one end face of a train continuum block during one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrainEdge {
+    /// A platform (or a ghost platform: the particle train next to the interface): it
+    /// sends `r dt passengers` (plus noise on a noisy face) carrying `velocity`, and
+    /// receives what the end train sends.
+    Platform {
+        /// Passengers on it.
+        passengers: f64,
+        /// Velocity of its passengers.
+        velocity: f64,
+    },
+    /// The net mass and momentum that entered the block through this face during the
+    /// step, prescribed by the coupler (the particle transfer of flux coupling).
+    Transfer {
+        /// Net passengers into the block.
+        mass: f64,
+        /// Net momentum into the block.
+        momentum: f64,
+    },
+}
+
+/// Mass and momentum that entered a block through its end faces during one step
+/// (negative: left it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrainTransfer {
+    /// Mass in through the left end face (`F_0`).
+    pub left_mass: f64,
+    /// Momentum in through the left end face (`G_0`).
+    pub left_momentum: f64,
+    /// Mass in through the right end face (`-F_n`).
+    pub right_mass: f64,
+    /// Momentum in through the right end face (`-G_n`).
+    pub right_momentum: f64,
+}
+
+/// A block of continuum trains.
+#[derive(Debug, Clone)]
+pub struct TrainContinuum {
+    rdt: f64,
+    dt: f64,
+    n: Vec<f64>,
+    p: Vec<f64>,
+    noisy: Vec<bool>,
+    mass_flux: Vec<f64>,
+    momentum_flux: Vec<f64>,
+    negative_events: u64,
+    empty_sources: u64,
+}
+
+impl TrainContinuum {
+    /// A block with initial passengers `n`, momenta `p`, jump time `tau`, step `dt` and one
+    /// noise flag per local face (`n.len() + 1`; global face numbers via
+    /// `Layout::face_is_noisy`).
+    ///
+    /// # Errors
+    /// [`SpdeError`] if the block is empty, lengths differ, a value is not finite, `tau` or
+    /// `dt` is not positive, or `dt > tau` (the explicit bound, `lambda = dt/(2 tau) <= 1/2`).
+    pub fn new(n: Vec<f64>, p: Vec<f64>, tau: f64, dt: f64, noisy: Vec<bool>) -> Result<Self, SpdeError> {
+        let cells = n.len();
+        if cells == 0 {
+            return Err(SpdeError::NoCells);
+        }
+        for (key, value) in [("physics.tau", tau), ("time.dt", dt)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SpdeError::NotPositive { key, value });
+            }
+        }
+        if dt > tau {
+            return Err(SpdeError::ExplicitUnstable { dt, dt_max: tau, lambda: dt / (2.0 * tau) });
+        }
+        if p.len() != cells {
+            return Err(SpdeError::InitialLength { cells, got: p.len() });
+        }
+        if noisy.len() != cells + 1 {
+            return Err(SpdeError::NoiseMaskLength { cells, got: noisy.len() });
+        }
+        if let Some((cell, &value)) = n.iter().chain(&p).enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(SpdeError::NonFiniteInitial { cell: cell % cells, value });
+        }
+        Ok(Self {
+            rdt: 0.5 / tau * dt,
+            dt,
+            n,
+            p,
+            noisy,
+            mass_flux: vec![0.0; cells + 1],
+            momentum_flux: vec![0.0; cells + 1],
+            negative_events: 0,
+            empty_sources: 0,
+        })
+    }
+
+    /// Number of trains in the block.
+    pub fn cells(&self) -> usize {
+        self.n.len()
+    }
+
+    /// The step `dt`.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Passengers per train `n_i`.
+    pub fn passengers(&self) -> &[f64] {
+        &self.n
+    }
+
+    /// Momentum per train `p_i`.
+    pub fn momenta(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// Velocity `v_i = p_i / n_i` (`0` for `n_i <= 0`).
+    pub fn velocity(&self, i: usize) -> f64 {
+        if self.n[i] > 0.0 {
+            self.p[i] / self.n[i]
+        } else {
+            0.0
+        }
+    }
+
+    /// Total mass `sum n_i`.
+    pub fn mass(&self) -> f64 {
+        self.n.iter().sum()
+    }
+
+    /// Total momentum `sum p_i`.
+    pub fn momentum(&self) -> f64 {
+        self.p.iter().sum()
+    }
+
+    /// Add `mass` passengers and `momentum` to train `i` (a reflux correction).
+    ///
+    /// # Panics
+    /// If `i` is out of range.
+    #[track_caller]
+    pub fn add(&mut self, i: usize, mass: f64, momentum: f64) {
+        self.n[i] += mass;
+        self.p[i] += momentum;
+    }
+
+    /// Trains found with `n_i < 0` after a step, summed over steps.
+    pub fn negative_events(&self) -> u64 {
+        self.negative_events
+    }
+
+    /// Directional fluxes whose source had `n <= 0` (carried velocity set to 0).
+    pub fn empty_source_events(&self) -> u64 {
+        self.empty_sources
+    }
+
+    /// Velocity carried by a source train.
+    #[inline]
+    fn source_velocity(&mut self, i: usize) -> f64 {
+        if self.n[i] > 0.0 {
+            self.p[i] / self.n[i]
+        } else {
+            self.empty_sources += 1;
+            0.0
+        }
+    }
+
+    /// Directional flux `r dt n + noise` from a source of `n` passengers.
+    #[inline]
+    fn directional<R: Rng + ?Sized>(rdt: f64, n: f64, noisy: bool, rng: &mut R) -> f64 {
+        let mut j = rdt * n;
+        if noisy {
+            let xi: f64 = StandardNormal.sample(rng);
+            j += (rdt * n.max(0.0)).sqrt() * xi;
+        }
+        j
+    }
+
+    /// Advance one step with `left` and `right` beyond the end faces. Returns what entered
+    /// the block through them.
+    pub fn step<R: Rng + ?Sized>(&mut self, left: TrainEdge, right: TrainEdge, rng: &mut R) -> TrainTransfer {
+        let m = self.cells();
+        let rdt = self.rdt;
+        for f in 0..=m {
+            let edge = if f == 0 { Some(left) } else if f == m { Some(right) } else { None };
+            let (mass, mom) = match edge {
+                Some(TrainEdge::Transfer { mass, momentum }) => {
+                    if f == 0 { (mass, momentum) } else { (-mass, -momentum) }
+                }
+                _ => {
+                    let noisy = self.noisy[f];
+                    // Left source a, right source b: a cell or a platform.
+                    let (na, va) = match (f, left) {
+                        (0, TrainEdge::Platform { passengers, velocity }) => (passengers, velocity),
+                        (0, _) => unreachable!("a transfer edge is handled above"),
+                        _ => (self.n[f - 1], self.source_velocity(f - 1)),
+                    };
+                    let (nb, vb) = match (f == m, right) {
+                        (true, TrainEdge::Platform { passengers, velocity }) => (passengers, velocity),
+                        (true, _) => unreachable!("a transfer edge is handled above"),
+                        _ => (self.n[f], self.source_velocity(f)),
+                    };
+                    let jr = Self::directional(rdt, na, noisy, rng);
+                    let jl = Self::directional(rdt, nb, noisy, rng);
+                    (jr - jl, va * jr - vb * jl)
+                }
+            };
+            self.mass_flux[f] = mass;
+            self.momentum_flux[f] = mom;
+        }
+        for i in 0..m {
+            self.n[i] += self.mass_flux[i] - self.mass_flux[i + 1];
+            self.p[i] += self.momentum_flux[i] - self.momentum_flux[i + 1];
+            if self.n[i] < 0.0 {
+                self.negative_events += 1;
+            }
+        }
+        TrainTransfer {
+            left_mass: self.mass_flux[0],
+            left_momentum: self.momentum_flux[0],
+            right_mass: -self.mass_flux[m],
+            right_momentum: -self.momentum_flux[m],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ar_core::seed::{stream, Component};
+    use proptest::prelude::*;
+
+    const fn plat(n: f64, v: f64) -> TrainEdge {
+        TrainEdge::Platform { passengers: n, velocity: v }
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        assert!(TrainContinuum::new(vec![], vec![], 1.0, 0.1, vec![false]).is_err());
+        assert!(TrainContinuum::new(vec![1.0], vec![0.0], 1.0, 1.5, vec![false; 2]).is_err());
+        assert!(TrainContinuum::new(vec![1.0], vec![0.0], 1.0, 0.5, vec![false; 3]).is_err());
+        assert!(TrainContinuum::new(vec![1.0], vec![], 1.0, 0.5, vec![false; 2]).is_err());
+        assert!(TrainContinuum::new(vec![f64::NAN], vec![0.0], 1.0, 0.5, vec![false; 2]).is_err());
+    }
+
+    #[test]
+    fn deterministic_relaxes_to_linear_profiles() {
+        let m = 9;
+        let mut c = TrainContinuum::new(vec![50.0; m], vec![0.0; m], 1.0, 0.5, vec![false; m + 1]).unwrap();
+        let mut rng = stream(1, 0, Component::Other(0));
+        for _ in 0..4000 {
+            c.step(plat(100.0, -1.0), plat(200.0, 2.0), &mut rng);
+        }
+        for i in 0..m {
+            let t = (i + 1) as f64 / (m + 1) as f64;
+            let n = 100.0 + t * 100.0;
+            let p = -100.0 + t * 500.0;
+            assert!((c.passengers()[i] - n).abs() < 1e-9, "n_{i}");
+            assert!((c.momenta()[i] - p).abs() < 1e-9, "p_{i}");
+        }
+        assert_eq!(c.negative_events(), 0);
+    }
+
+    proptest! {
+        #[test]
+        fn books_balance_with_transfers(seed in 0u64..500, tm in -5.0f64..5.0, tp in -5.0f64..5.0) {
+            let m = 5;
+            let n0: Vec<f64> = (0..m).map(|i| 20.0 + i as f64).collect();
+            let p0: Vec<f64> = n0.iter().map(|n| 0.5 * n).collect();
+            let mut c = TrainContinuum::new(n0, p0, 1.0, 0.3, vec![true; m + 1]).unwrap();
+            let mut rng = stream(seed, 0, Component::Other(2));
+            let (m0, q0) = (c.mass(), c.momentum());
+            let (mut dm, mut dq) = (0.0, 0.0);
+            for _ in 0..50 {
+                let t = c.step(TrainEdge::Transfer { mass: tm, momentum: tp }, plat(30.0, 1.0), &mut rng);
+                prop_assert!((t.left_mass - tm).abs() < 1e-12 && (t.left_momentum - tp).abs() < 1e-12);
+                dm += t.left_mass + t.right_mass;
+                dq += t.left_momentum + t.right_momentum;
+            }
+            prop_assert!((c.mass() - m0 - dm).abs() < 1e-9);
+            prop_assert!((c.momentum() - q0 - dq).abs() < 1e-9);
+        }
+    }
+}
