@@ -57,6 +57,33 @@ pub enum Command {
         /// Config file (TOML).
         config: PathBuf,
     },
+    /// Merge the output folders of runs over disjoint replica slices (`--replicas A..B`)
+    /// into exactly the statistics of one run over the whole range.
+    Merge {
+        /// Shard folders written by `arsim run`.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Everything needed to merge a run with others: written as `shard.json` by every run.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// arsim version that wrote it.
+    pub version: String,
+    /// The parsed config.
+    pub config: Config,
+    /// Master seed.
+    pub seed: u64,
+    /// Replica slice `[start, end)`.
+    pub replicas: [u64; 2],
+    /// Measured steps per replica.
+    pub steps: u64,
+    /// The raw statistics (batches), mergeable.
+    pub result: RunResult,
 }
 
 /// Run a parsed command line.
@@ -99,6 +126,24 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             report_run(&dir, &res, &th);
             Ok(())
         }
+        Command::Merge { shards, out } => {
+            let (shard, sys) = merge_shards(&shards)?;
+            let cfg = &shard.config;
+            let opt = RunOptions {
+                seed: shard.seed,
+                replicas: shard.replicas[0]..shard.replicas[1],
+                threads: 1,
+                steps: shard.steps,
+                burn_in: cfg.time.burn_in,
+                sample_every: cfg.time.sample_every,
+                lags: cfg.measure.lags.clone(),
+                progress: false,
+            };
+            let th = theory::exact(&sys, &opt.lags);
+            run_files(cfg, &sys, &opt, &shard.result, &th)?.write(&out)?;
+            report_run(&out, &shard.result, &th);
+            Ok(())
+        }
         Command::Theory { config, out } => {
             let (cfg, sys) = load(&config)?;
             let th = theory::exact(&sys, &cfg.measure.lags).map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
@@ -113,6 +158,53 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// Read shard folders and merge them in replica order.
+///
+/// # Errors
+/// [`ConfigError`] for unreadable shards, shards of different configs, seeds or step counts,
+/// and replica ranges that overlap or leave gaps.
+pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
+    let mut shards = Vec::new();
+    for d in dirs {
+        let p = d.join("shard.json");
+        let text = std::fs::read_to_string(&p).map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
+        let s: Shard = serde_json::from_str(&text).map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", p.display())))?;
+        shards.push((d.clone(), s));
+    }
+    shards.sort_by_key(|(_, s)| s.replicas[0]);
+    let (d0, first) = &shards[0];
+    for (d, s) in &shards[1..] {
+        let same = s.config == first.config && s.seed == first.seed && s.steps == first.steps;
+        if !same {
+            return Err(ConfigError(format!(
+                "shards {} and {} differ in config, seed or steps: refusing to merge",
+                d0.display(),
+                d.display()
+            )));
+        }
+    }
+    for w in shards.windows(2) {
+        let (a, b) = (&w[0].1.replicas, &w[1].1.replicas);
+        if b[0] < a[1] {
+            return Err(ConfigError(format!(
+                "shards {} and {} have overlapping replica ranges {}..{} and {}..{}",
+                w[0].0.display(), w[1].0.display(), a[0], a[1], b[0], b[1]
+            )));
+        }
+        if b[0] > a[1] {
+            return Err(ConfigError(format!("replicas {}..{} are missing between the shards", a[1], b[0])));
+        }
+    }
+    let sys = first.config.resolve()?;
+    let mut it = shards.into_iter().map(|(_, s)| s);
+    let mut merged = it.next().expect("at least one shard");
+    for s in it {
+        merged.replicas[1] = s.replicas[1];
+        merged.result.absorb(s.result);
+    }
+    Ok((merged, sys))
 }
 
 fn default_out(config: &Path, suffix: &str) -> PathBuf {
@@ -325,6 +417,15 @@ fn run_files(cfg: &Config, sys: &System, opt: &RunOptions, res: &RunResult, th: 
         "agreement_with_theory": if t.is_some() { agreement } else { serde_json::Value::Null },
     });
     f.text("summary.json", serde_json::to_string_pretty(&summary)? + "\n");
+    let shard = Shard {
+        version: env!("CARGO_PKG_VERSION").into(),
+        config: cfg.clone(),
+        seed: opt.seed,
+        replicas: [opt.replicas.start, opt.replicas.end],
+        steps: opt.steps,
+        result: res.clone(),
+    };
+    f.text("shard.json", serde_json::to_string(&shard)?);
     Ok(f)
 }
 

@@ -37,7 +37,7 @@ pub struct RunOptions {
 }
 
 /// Merged statistics of all replicas.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     /// Cell densities (passengers per train for the train model).
     pub density: CovarianceStats,
@@ -195,20 +195,37 @@ pub fn run(sys: &System, opt: &RunOptions) -> Result<RunResult, anyhow::Error> {
     };
     for r in it {
         let r = r?;
-        out.density.merge(&r.density);
-        if let (Some(a), Some(b)) = (out.velocity.as_mut(), r.velocity.as_ref()) {
+        out.absorb(RunResult {
+            density: r.density,
+            velocity: r.velocity,
+            lagged: r.lagged,
+            balances: vec![r.balance],
+            negative_events: r.negative,
+            invalid_samples: r.invalid,
+            wall_seconds: 0.0,
+        });
+    }
+    out.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+impl RunResult {
+    /// Append the statistics of later replicas (merging in replica order keeps the result
+    /// bit-identical to one run over the whole range).
+    pub fn absorb(&mut self, r: RunResult) {
+        self.density.merge(&r.density);
+        if let (Some(a), Some(b)) = (self.velocity.as_mut(), r.velocity.as_ref()) {
             a.merge(b);
         }
-        for (a, b) in out.lagged.iter_mut().zip(&r.lagged) {
+        for (a, b) in self.lagged.iter_mut().zip(&r.lagged) {
             a.1.merge(&b.1);
             if let (Some(x), Some(y)) = (a.2.as_mut(), b.2.as_ref()) {
                 x.merge(y);
             }
         }
-        out.balances.push(r.balance);
-        out.negative_events += r.negative;
-        out.invalid_samples += r.invalid;
+        self.balances.extend(r.balances);
+        self.negative_events += r.negative_events;
+        self.invalid_samples += r.invalid_samples;
+        self.wall_seconds += r.wall_seconds;
     }
-    out.wall_seconds = start.elapsed().as_secs_f64();
-    Ok(out)
 }

@@ -27,16 +27,27 @@ pub struct Theory {
 pub fn exact(sys: &System, lags: &[usize]) -> Result<Theory, String> {
     match sys {
         System::Diffusion(d) => {
-            let s = ar_theory::diffusion(d).map_err(|e| e.to_string())?;
+            let s = ar_theory::diffusion::diffusion(d).map_err(|e| e.to_string())?;
+            let lags = lags
+                .iter()
+                .map(|&k| Ok((k, s.lag(k).map_err(|e| e.to_string())?, None)))
+                .collect::<Result<Vec<_>, String>>()?;
+            let note = if d.layout.particle == ar_core::system::ParticleKind::GaussianWalkers {
+                "product-Poisson with the Gaussian-walker boundary layer (integral equation)"
+            } else if d.layout.handshake == ar_core::Fill::Rounded && d.layout.is_hybrid() {
+                "exact apart from the rounded handshake's variance, taken at E[f(1-f)] = 1/6"
+            } else {
+                "exact"
+            };
             Ok(Theory {
-                lags: lags.iter().map(|&k| (k, s.lag(k), None)).collect(),
+                lags,
                 density_mean: s.mean.clone(),
                 density_cov: s.cov.clone(),
                 velocity_mean: None,
                 velocity_cov: None,
                 residual: s.residual,
                 solver: s.solver.to_string(),
-                note: s.note.to_string(),
+                note: note.to_string(),
             })
         }
         System::Train(_) => Err("train theory is not wired into the CLI yet".into()),

@@ -43,8 +43,8 @@
 mod error;
 mod gaussian;
 mod lattice;
-mod walkers;
 pub mod trains;
+mod walkers;
 
 pub use error::ParticleError;
 pub use gaussian::GaussianWalkers;

@@ -135,16 +135,28 @@ impl Trains {
     /// `u32::MAX` trains.
     pub fn new(counts: Vec<u64>, velocities: Vec<f64>, tau: f64) -> Result<Self, ParticleError> {
         let out = |key: &'static str, value: f64, limit: &str| {
-            Err(ParticleError::OutOfRange { key, value, limit: limit.into() })
+            Err(ParticleError::OutOfRange {
+                key,
+                value,
+                limit: limit.into(),
+            })
         };
         if !(tau.is_finite() && tau > 0.0) {
             return out("physics.tau", tau, "must be positive and finite");
         }
         if counts.is_empty() || counts.len() > u32::MAX as usize {
-            return out("grid.cells", counts.len() as f64, "a train block needs 1..=u32::MAX trains");
+            return out(
+                "grid.cells",
+                counts.len() as f64,
+                "a train block needs 1..=u32::MAX trains",
+            );
         }
         if velocities.len() != counts.len() {
-            return out("velocities", velocities.len() as f64, "must hold one velocity per train");
+            return out(
+                "velocities",
+                velocities.len() as f64,
+                "must hold one velocity per train",
+            );
         }
         if let Some(v) = velocities.iter().find(|v| !v.is_finite()) {
             return out("velocities", *v, "must be finite");
@@ -154,7 +166,15 @@ impl Trains {
         for (i, &n) in counts.iter().enumerate() {
             owner.extend(std::iter::repeat_n(i as u32, n as usize));
         }
-        Ok(Self { tau, counts, velocities, owner, pending: f64::NAN, bits: Bits::default(), events: 0 })
+        Ok(Self {
+            tau,
+            counts,
+            velocities,
+            owner,
+            pending: f64::NAN,
+            bits: Bits::default(),
+            events: 0,
+        })
     }
 
     /// Number of trains in the block.
@@ -179,7 +199,11 @@ impl Trains {
 
     /// Total momentum `sum_i N_i v_i`.
     pub fn momentum(&self) -> f64 {
-        self.counts.iter().zip(&self.velocities).map(|(&n, &v)| n as f64 * v).sum()
+        self.counts
+            .iter()
+            .zip(&self.velocities)
+            .map(|(&n, &v)| n as f64 * v)
+            .sum()
     }
 
     /// Events run since construction.
@@ -234,7 +258,11 @@ impl Trains {
                 let a = self.owner[k] as usize;
                 let va = self.velocities[a];
                 self.counts[a] -= 1;
-                let dest = if right_dir { (a < last).then_some(a + 1) } else { a.checked_sub(1) };
+                let dest = if right_dir {
+                    (a < last).then_some(a + 1)
+                } else {
+                    a.checked_sub(1)
+                };
                 match dest {
                     Some(b) => {
                         self.owner[k] = b as u32;
@@ -277,7 +305,10 @@ mod tests {
     use proptest::prelude::*;
 
     fn plat(n: u64, v: f64) -> EndReservoir {
-        EndReservoir { passengers: n, velocity: v }
+        EndReservoir {
+            passengers: n,
+            velocity: v,
+        }
     }
 
     #[test]
@@ -312,10 +343,16 @@ mod tests {
         let (nl, tt) = (1000u64, 200.0);
         let mut arrivals = 0u64;
         for _ in 0..2000 {
-            arrivals += t.step(plat(nl, 1.0), plat(0, 0.0), tt / 2000.0, &mut rng).counts.left_in;
+            arrivals += t
+                .step(plat(nl, 1.0), plat(0, 0.0), tt / 2000.0, &mut rng)
+                .counts
+                .left_in;
         }
         let mean = 0.25 * nl as f64 * tt; // r = 1/(2 tau) = 0.25
-        assert!((arrivals as f64 - mean).abs() < 5.0 * mean.sqrt(), "{arrivals} vs {mean}");
+        assert!(
+            (arrivals as f64 - mean).abs() < 5.0 * mean.sqrt(),
+            "{arrivals} vs {mean}"
+        );
     }
 
     proptest! {

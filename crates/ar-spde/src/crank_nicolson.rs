@@ -6,15 +6,21 @@
 //! carries `h dx (2 g - rho_0) + J^noise_0` on the left (mirrored on the right), the new-level
 //! `-h dx rho_0'` staying in the matrix; a Transfer edge's face carries `T` and has no Fick
 //! coupling (Neumann row). The right-hand side is `r_i = rho_i + (G_i - G_{i+1}) / dx` and one
-//! tridiagonal solve gives `rho'`.
+//! tridiagonal solve gives the new state `x`.
 //!
-//! One fused forward pass draws the noise, builds `r_i` and runs the forward elimination into
-//! the scratch; the backward pass writes `rho'` in place.
+//! Three passes: a fused forward pass draws the noise, builds `r_i` (stored in place of
+//! `rho_i`, which it no longer needs) and runs the forward elimination into the scratch; the
+//! backward substitution leaves `x` in the scratch; a last pass writes the state in
+//! conservative form, `rho_i' = r_i + (F'_i - F'_{i+1}) / dx` with the new-level half Fick
+//! transfers `F'_f = h dx (x_a - x_b)` (`-h dx x_0` at a Density end, 0 at a Transfer end).
+//! `rho'` equals `x` up to the solve's round-off, but its mass changes by exactly the
+//! telescoped end-face transfers: a plain Thomas solve would drift by a systematic
+//! `O(eps)` of the mass per step (its rounded pivots solve a matrix whose column sums are not
+//! exactly those of `A`), which over millions of steps shows in the mass balance.
 //!
-//! Since the column sums of the matrix are 1 except for `1 + h` at a Density end, the mass
-//! that entered through a Density face is `lambda dx (g - (rho_0 + rho_0')/2) + J^noise_0`,
-//! the average of the old and new Fick transfers plus the noise; returning exactly this makes
-//! `mass' - mass = left + right` to round-off.
+//! The mass that entered through a Density face is then `lambda dx (g - (rho_0 + x_0)/2) +
+//! J^noise_0`, the average of the old and new Fick transfers plus the noise, and
+//! `mass' - mass = left + right` holds to unbiased round-off.
 
 use crate::noise::{face_noise, FaceMask};
 use crate::params::Coeffs;
@@ -34,7 +40,8 @@ pub(crate) struct CrankNicolson {
 
 /// Index of the factor for the end-face kinds of `left` and `right`.
 fn combination(left: Edge, right: Edge) -> usize {
-    usize::from(matches!(left, Edge::Transfer(_))) | usize::from(matches!(right, Edge::Transfer(_))) << 1
+    usize::from(matches!(left, Edge::Transfer(_)))
+        | usize::from(matches!(right, Edge::Transfer(_))) << 1
 }
 
 impl CrankNicolson {
@@ -42,7 +49,10 @@ impl CrankNicolson {
     pub(crate) fn new(n: usize, lambda: f64) -> Self {
         let h = 0.5 * lambda;
         let factors = [0, 1, 2, 3].map(|c| Factor::crank_nicolson(n, h, c & 1 == 0, c & 2 == 0));
-        Self { factors, scratch: vec![0.0; n] }
+        Self {
+            factors,
+            scratch: vec![0.0; n],
+        }
     }
 
     /// Advance `rho` (length `n`) one step. Returns the transfers into the block through the
@@ -77,15 +87,15 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
     let y = &mut scratch[..n];
     let (hd, inv_dx, amp) = (k.half_lambda_dx, k.inv_dx, k.amp);
     let first_old = rho[0];
-    let last_old = rho[n - 1];
 
-    let mut noise_left = 0.0;
     let g_left0 = match left {
         Edge::Density(g) => {
-            if mask.noisy(0) {
-                noise_left = face_noise(amp, g, first_old, rng);
-            }
-            hd * (2.0 * g - first_old) + noise_left
+            let noise = if mask.noisy(0) {
+                face_noise(amp, g, first_old, rng)
+            } else {
+                0.0
+            };
+            hd * (2.0 * g - first_old) + noise
         }
         Edge::Transfer(t) => t,
     };
@@ -101,42 +111,64 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
             gf += face_noise(amp, a, b, rng);
         }
         let r = a + (g_left - gf) * inv_dx;
+        rho[i - 1] = r;
         let p = pivots[i - 1];
         y_prev = r * p.inv + p.h_inv * y_prev;
         y[i - 1] = y_prev;
         g_left = gf;
         a = b;
     }
-    let mut noise_right = 0.0;
     let g_right = match right {
         Edge::Density(g) => {
-            if mask.noisy(n) {
-                noise_right = face_noise(amp, a, g, rng);
-            }
-            hd * (a - 2.0 * g) + noise_right
+            let noise = if mask.noisy(n) {
+                face_noise(amp, a, g, rng)
+            } else {
+                0.0
+            };
+            hd * (a - 2.0 * g) + noise
         }
         Edge::Transfer(t) => -t,
     };
     let r = a + (g_left - g_right) * inv_dx;
+    rho[n - 1] = r;
     let p = pivots[n - 1];
     let mut x = r * p.inv + p.h_inv * y_prev;
 
-    // Backward substitution, in place.
-    rho[n - 1] = x;
-    let mut negative = u64::from(x < 0.0);
+    // Backward substitution into the scratch.
+    y[n - 1] = x;
     for i in (0..n - 1).rev() {
         x = y[i] + pivots[i].h_inv * x;
-        rho[i] = x;
-        negative += u64::from(x < 0.0);
+        y[i] = x;
     }
 
-    let ld = 2.0 * hd;
+    // Conservative write-back: rho' = r + divergence of the new-level half Fick transfers.
+    let f_first = match left {
+        Edge::Density(_) => -hd * y[0],
+        Edge::Transfer(_) => 0.0,
+    };
+    let f_last = match right {
+        Edge::Density(_) => hd * y[n - 1],
+        Edge::Transfer(_) => 0.0,
+    };
+    let mut f_left = f_first;
+    let mut negative = 0u64;
+    for i in 1..n {
+        let f = hd * (y[i - 1] - y[i]);
+        let new = rho[i - 1] + (f_left - f) * inv_dx;
+        rho[i - 1] = new;
+        negative += u64::from(new < 0.0);
+        f_left = f;
+    }
+    let new = rho[n - 1] + (f_left - f_last) * inv_dx;
+    rho[n - 1] = new;
+    negative += u64::from(new < 0.0);
+
     let left_in = match left {
-        Edge::Density(g) => ld * (g - 0.5 * (first_old + rho[0])) + noise_left,
+        Edge::Density(_) => g_left0 + f_first,
         Edge::Transfer(t) => t,
     };
     let right_in = match right {
-        Edge::Density(g) => ld * (g - 0.5 * (last_old + rho[n - 1])) - noise_right,
+        Edge::Density(_) => -(g_right + f_last),
         Edge::Transfer(t) => t,
     };
     (left_in, right_in, negative)

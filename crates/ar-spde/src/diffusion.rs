@@ -32,7 +32,10 @@ impl Diffusion {
     pub fn new(params: DiffusionParams, initial: &[f64]) -> Result<Self, SpdeError> {
         params.validate()?;
         if initial.len() != params.cells {
-            return Err(SpdeError::InitialLength { cells: params.cells, got: initial.len() });
+            return Err(SpdeError::InitialLength {
+                cells: params.cells,
+                got: initial.len(),
+            });
         }
         if let Some((cell, &value)) = initial.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(SpdeError::NonFiniteInitial { cell, value });
@@ -85,7 +88,11 @@ impl ContinuumMethod for Diffusion {
     /// If `i >= cells`.
     #[track_caller]
     fn add_mass(&mut self, i: usize, mass: f64) {
-        assert!(i < self.rho.len(), "add_mass: cell {i} outside the block of {} cells", self.rho.len());
+        assert!(
+            i < self.rho.len(),
+            "add_mass: cell {i} outside the block of {} cells",
+            self.rho.len()
+        );
         self.rho[i] += mass / self.params.dx;
     }
 
@@ -104,7 +111,9 @@ impl ContinuumMethod for Diffusion {
             }
             (Some(cn), MaskKind::None) => cn.step(rho, k, &NoFaces, left, right, rng),
             (Some(cn), MaskKind::All) => cn.step(rho, k, &AllFaces, left, right, rng),
-            (Some(cn), MaskKind::Some) => cn.step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng),
+            (Some(cn), MaskKind::Some) => {
+                cn.step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng)
+            }
         };
         self.negative += negative;
         (l, r)

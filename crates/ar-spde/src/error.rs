@@ -18,12 +18,9 @@ pub enum SpdeError {
         /// The offending value.
         value: f64,
     },
-    /// The explicit scheme's step breaks its stability bound `lambda = D dt / dx^2 <= 1/2`.
-    #[error(
-        "time.dt: the continuum step {dt} exceeds the explicit stability limit \
-         dt_max = dx^2/(2 D) = {dt_max} (lambda = {lambda} > 1/2); \
-         use a smaller step or scheme = \"crank-nicolson\""
-    )]
+    /// The explicit scheme's step breaks its stability bound `lambda <= 1/2` (diffusion:
+    /// `lambda = D dt / dx^2`, `dt_max = dx^2 / (2 D)`).
+    #[error("time.dt: the continuum step {dt} exceeds the explicit stability limit dt_max = {dt_max} (lambda = {lambda} > 1/2)")]
     ExplicitUnstable {
         /// The continuum step.
         dt: f64,

@@ -29,7 +29,11 @@ pub(crate) fn step<M: FaceMask, R: Rng + ?Sized>(
     let j0 = match left {
         Edge::Density(g) => {
             let b = rho[0];
-            let noise = if mask.noisy(0) { face_noise(amp, g, b, rng) } else { 0.0 };
+            let noise = if mask.noisy(0) {
+                face_noise(amp, g, b, rng)
+            } else {
+                0.0
+            };
             ld * (g - b) + noise
         }
         Edge::Transfer(t) => t,
@@ -51,7 +55,11 @@ pub(crate) fn step<M: FaceMask, R: Rng + ?Sized>(
     }
     let jn = match right {
         Edge::Density(g) => {
-            let noise = if mask.noisy(n) { face_noise(amp, a, g, rng) } else { 0.0 };
+            let noise = if mask.noisy(n) {
+                face_noise(amp, a, g, rng)
+            } else {
+                0.0
+            };
             ld * (a - g) + noise
         }
         Edge::Transfer(t) => -t,

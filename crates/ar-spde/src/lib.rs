@@ -75,8 +75,8 @@ mod error;
 mod explicit;
 mod noise;
 mod params;
-mod tridiagonal;
 pub mod train;
+mod tridiagonal;
 
 #[cfg(test)]
 mod tests;

@@ -35,12 +35,26 @@ impl Default for DiffusionParams {
 impl DiffusionParams {
     /// A fully stochastic block: every face noisy.
     pub fn stochastic(cells: usize, dx: f64, diffusion: f64, dt: f64, scheme: Scheme) -> Self {
-        Self { cells, dx, diffusion, dt, scheme, noisy: vec![true; cells + 1] }
+        Self {
+            cells,
+            dx,
+            diffusion,
+            dt,
+            scheme,
+            noisy: vec![true; cells + 1],
+        }
     }
 
     /// A deterministic block (Fick's law only): no face noisy.
     pub fn deterministic(cells: usize, dx: f64, diffusion: f64, dt: f64, scheme: Scheme) -> Self {
-        Self { cells, dx, diffusion, dt, scheme, noisy: vec![false; cells + 1] }
+        Self {
+            cells,
+            dx,
+            diffusion,
+            dt,
+            scheme,
+            noisy: vec![false; cells + 1],
+        }
     }
 
     /// `lambda = D dt / dx^2`.
@@ -64,20 +78,34 @@ impl DiffusionParams {
         if self.cells == 0 {
             return Err(SpdeError::NoCells);
         }
-        for (key, value) in [("dx", self.dx), ("physics.diffusion", self.diffusion), ("time.dt", self.dt)] {
+        for (key, value) in [
+            ("dx", self.dx),
+            ("physics.diffusion", self.diffusion),
+            ("time.dt", self.dt),
+        ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(SpdeError::NotPositive { key, value });
             }
         }
         let lambda = self.lambda();
         if !lambda.is_finite() {
-            return Err(SpdeError::NotPositive { key: "time.dt", value: self.dt });
+            return Err(SpdeError::NotPositive {
+                key: "time.dt",
+                value: self.dt,
+            });
         }
         if self.scheme == Scheme::Explicit && lambda > 0.5 {
-            return Err(SpdeError::ExplicitUnstable { dt: self.dt, dt_max: self.dt_max(), lambda });
+            return Err(SpdeError::ExplicitUnstable {
+                dt: self.dt,
+                dt_max: self.dt_max(),
+                lambda,
+            });
         }
         if self.noisy.len() != self.cells + 1 {
-            return Err(SpdeError::NoiseMaskLength { cells: self.cells, got: self.noisy.len() });
+            return Err(SpdeError::NoiseMaskLength {
+                cells: self.cells,
+                got: self.noisy.len(),
+            });
         }
         Ok(())
     }
@@ -99,7 +127,12 @@ pub(crate) struct Coeffs {
 impl Coeffs {
     pub(crate) fn new(p: &DiffusionParams) -> Self {
         let lambda_dx = p.diffusion * p.dt / p.dx;
-        Self { lambda_dx, half_lambda_dx: 0.5 * lambda_dx, inv_dx: 1.0 / p.dx, amp: lambda_dx.sqrt() }
+        Self {
+            lambda_dx,
+            half_lambda_dx: 0.5 * lambda_dx,
+            inv_dx: 1.0 / p.dx,
+            amp: lambda_dx.sqrt(),
+        }
     }
 }
 
@@ -118,20 +151,58 @@ mod tests {
     #[test]
     fn rejects_bad_parameters() {
         let good = DiffusionParams::stochastic(4, 0.1, 1.0, 0.001, Scheme::Explicit);
-        assert_eq!(DiffusionParams { cells: 0, noisy: vec![true], ..good.clone() }.validate(), Err(SpdeError::NoCells));
+        assert_eq!(
+            DiffusionParams {
+                cells: 0,
+                noisy: vec![true],
+                ..good.clone()
+            }
+            .validate(),
+            Err(SpdeError::NoCells)
+        );
         for (bad, key) in [
-            (DiffusionParams { dx: 0.0, ..good.clone() }, "dx"),
-            (DiffusionParams { diffusion: f64::NAN, ..good.clone() }, "physics.diffusion"),
-            (DiffusionParams { dt: -1.0, ..good.clone() }, "time.dt"),
-            (DiffusionParams { dt: f64::INFINITY, ..good.clone() }, "time.dt"),
+            (
+                DiffusionParams {
+                    dx: 0.0,
+                    ..good.clone()
+                },
+                "dx",
+            ),
+            (
+                DiffusionParams {
+                    diffusion: f64::NAN,
+                    ..good.clone()
+                },
+                "physics.diffusion",
+            ),
+            (
+                DiffusionParams {
+                    dt: -1.0,
+                    ..good.clone()
+                },
+                "time.dt",
+            ),
+            (
+                DiffusionParams {
+                    dt: f64::INFINITY,
+                    ..good.clone()
+                },
+                "time.dt",
+            ),
         ] {
             match bad.validate() {
                 Err(SpdeError::NotPositive { key: k, .. }) => assert_eq!(k, key),
                 other => panic!("expected NotPositive for {key}, got {other:?}"),
             }
         }
-        let short = DiffusionParams { noisy: vec![true; 4], ..good.clone() };
-        assert_eq!(short.validate(), Err(SpdeError::NoiseMaskLength { cells: 4, got: 4 }));
+        let short = DiffusionParams {
+            noisy: vec![true; 4],
+            ..good.clone()
+        };
+        assert_eq!(
+            short.validate(),
+            Err(SpdeError::NoiseMaskLength { cells: 4, got: 4 })
+        );
     }
 
     #[test]
@@ -140,14 +211,26 @@ mod tests {
         let edge = DiffusionParams::deterministic(3, 0.1, 2.0, 0.0025, Scheme::Explicit);
         assert!((edge.lambda() - 0.5).abs() < 1e-12);
         assert!(edge.validate().is_ok());
-        let over = DiffusionParams { dt: 0.003, ..edge.clone() };
+        let over = DiffusionParams {
+            dt: 0.003,
+            ..edge.clone()
+        };
         let err = over.validate().unwrap_err();
         assert!(matches!(err, SpdeError::ExplicitUnstable { .. }));
         let msg = err.to_string();
         assert!(msg.starts_with("time.dt"), "{msg}");
-        assert!(msg.contains("dt_max = dx^2/(2 D) = 0.0025"), "{msg}");
+        assert!(
+            msg.contains("explicit stability limit dt_max = 0.0025"),
+            "{msg}"
+        );
         assert!(msg.contains("1/2"), "{msg}");
         // Crank-Nicolson takes any step.
-        assert!(DiffusionParams { scheme: Scheme::CrankNicolson, dt: 1.0, ..edge }.validate().is_ok());
+        assert!(DiffusionParams {
+            scheme: Scheme::CrankNicolson,
+            dt: 1.0,
+            ..edge
+        }
+        .validate()
+        .is_ok());
     }
 }

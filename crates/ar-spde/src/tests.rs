@@ -22,11 +22,17 @@ fn block(params: DiffusionParams, initial: &[f64]) -> Diffusion {
 #[test]
 fn constructor_checks_the_initial_state() {
     let p = DiffusionParams::stochastic(3, 0.1, 1.0, 0.001, Scheme::Explicit);
-    assert_eq!(Diffusion::new(p.clone(), &[1.0; 2]).unwrap_err(), SpdeError::InitialLength { cells: 3, got: 2 });
+    assert_eq!(
+        Diffusion::new(p.clone(), &[1.0; 2]).unwrap_err(),
+        SpdeError::InitialLength { cells: 3, got: 2 }
+    );
     let err = Diffusion::new(p.clone(), &[1.0, f64::NAN, 1.0]).unwrap_err();
     assert!(matches!(err, SpdeError::NonFiniteInitial { cell: 1, .. }));
     let bad = DiffusionParams { dt: 0.1, ..p };
-    assert!(matches!(Diffusion::new(bad, &[1.0; 3]), Err(SpdeError::ExplicitUnstable { .. })));
+    assert!(matches!(
+        Diffusion::new(bad, &[1.0; 3]),
+        Err(SpdeError::ExplicitUnstable { .. })
+    ));
 }
 
 #[test]
@@ -46,7 +52,8 @@ fn explicit_step_by_hand() {
 fn crank_nicolson_step_by_hand() {
     // One cell between two ghosts: (1 + lambda) rho' = (1 - lambda) rho + lambda (gL + gR).
     let (dx, lambda) = (0.25, 3.0);
-    let p = DiffusionParams::deterministic(1, dx, 2.0, lambda * dx * dx / 2.0, Scheme::CrankNicolson);
+    let p =
+        DiffusionParams::deterministic(1, dx, 2.0, lambda * dx * dx / 2.0, Scheme::CrankNicolson);
     let mut b = block(p, &[10.0]);
     let (gl, gr) = (4.0, 1.0);
     let (l, r) = b.step(Edge::Density(gl), Edge::Density(gr), &mut rng(0));
@@ -101,7 +108,10 @@ fn one_draw_per_noisy_face_and_none_at_transfer_faces() {
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
         // Faces 0, 2 and 4 of a 4-cell block noisy.
         let noisy = vec![true, false, true, false, true];
-        let p = DiffusionParams { noisy, ..DiffusionParams::deterministic(4, 0.1, 1.0, 0.002, scheme) };
+        let p = DiffusionParams {
+            noisy,
+            ..DiffusionParams::deterministic(4, 0.1, 1.0, 0.002, scheme)
+        };
         let init = [100.0, 120.0, 90.0, 110.0];
         for (left, right, draws) in [
             (Edge::Density(100.0), Edge::Density(100.0), 3),
@@ -110,15 +120,19 @@ fn one_draw_per_noisy_face_and_none_at_transfer_faces() {
         ] {
             let mut r = rng(9);
             block(p.clone(), &init).step(left, right, &mut r);
-            assert_eq!(r.next_u64(), after_draws(9, draws), "{scheme:?} {left:?} {right:?}");
+            assert_eq!(
+                r.next_u64(),
+                after_draws(9, draws),
+                "{scheme:?} {left:?} {right:?}"
+            );
         }
         // A deterministic block draws nothing.
         let mut r = rng(9);
-        block(DiffusionParams::deterministic(4, 0.1, 1.0, 0.002, scheme), &init).step(
-            Edge::Density(1.0),
-            Edge::Density(2.0),
-            &mut r,
-        );
+        block(
+            DiffusionParams::deterministic(4, 0.1, 1.0, 0.002, scheme),
+            &init,
+        )
+        .step(Edge::Density(1.0), Edge::Density(2.0), &mut r);
         assert_eq!(r.next_u64(), after_draws(9, 0));
     }
 }
@@ -126,14 +140,20 @@ fn one_draw_per_noisy_face_and_none_at_transfer_faces() {
 #[test]
 fn transfer_edges_return_the_prescribed_mass() {
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
-        let mut b = block(DiffusionParams::stochastic(5, 0.1, 1.0, 0.002, scheme), &[50.0; 5]);
+        let mut b = block(
+            DiffusionParams::stochastic(5, 0.1, 1.0, 0.002, scheme),
+            &[50.0; 5],
+        );
         let (l, r) = b.step(Edge::Transfer(2.5), Edge::Transfer(-1.25), &mut rng(4));
         assert_eq!((l, r), (2.5, -1.25));
     }
 }
 
 fn edge() -> impl Strategy<Value = Edge> {
-    prop_oneof![(0.0..3000.0f64).prop_map(Edge::Density), (-40.0..40.0f64).prop_map(Edge::Transfer)]
+    prop_oneof![
+        (0.0..3000.0f64).prop_map(Edge::Density),
+        (-40.0..40.0f64).prop_map(Edge::Transfer)
+    ]
 }
 
 proptest! {
@@ -192,12 +212,21 @@ fn relaxes_to_linear_profile(scheme: Scheme, lambda: f64, steps: usize) {
     }
     for (i, rho) in b.densities().iter().enumerate() {
         let exact = gl + (i + 1) as f64 / (n + 1) as f64 * (gr - gl);
-        assert!((rho - exact).abs() < 1e-10 * exact, "{scheme:?} cell {i}: {rho} vs {exact}");
+        assert!(
+            (rho - exact).abs() < 1e-10 * exact,
+            "{scheme:?} cell {i}: {rho} vs {exact}"
+        );
     }
     // The steady transfer is Fick's flux across the whole block, in through the right.
     let fick = lambda * dx * (gr - gl) / (n + 1) as f64;
-    assert!((through.0 + fick).abs() < 1e-9 * fick, "{scheme:?} {through:?} vs {fick}");
-    assert!((through.1 - fick).abs() < 1e-9 * fick, "{scheme:?} {through:?} vs {fick}");
+    assert!(
+        (through.0 + fick).abs() < 1e-9 * fick,
+        "{scheme:?} {through:?} vs {fick}"
+    );
+    assert!(
+        (through.1 - fick).abs() < 1e-9 * fick,
+        "{scheme:?} {through:?} vs {fick}"
+    );
 }
 
 #[test]
@@ -222,7 +251,6 @@ fn crank_nicolson_with_zero_transfer_edges_conserves_mass() {
     for _ in 0..1000 {
         let (l, r) = b.step(Edge::Transfer(0.0), Edge::Transfer(0.0), &mut rng(0));
         assert_eq!((l, r), (0.0, 0.0));
-        eprintln!("{:e}", (b.mass() - m0) / m0 / f64::EPSILON);
         assert!((b.mass() - m0).abs() <= 64.0 * f64::EPSILON * m0);
     }
     // Closed block: relaxes to the uniform mean.
@@ -234,7 +262,10 @@ fn crank_nicolson_with_zero_transfer_edges_conserves_mass() {
     for _ in 0..2000 {
         b.step(Edge::Transfer(0.0), Edge::Density(300.0), &mut rng(0));
     }
-    assert!(b.densities().iter().all(|r| (r - 300.0).abs() < 1e-9 * 300.0));
+    assert!(b
+        .densities()
+        .iter()
+        .all(|r| (r - 300.0).abs() < 1e-9 * 300.0));
 }
 
 /// Value stability: a fixed seed gives these exact bits (part of the reproducibility
@@ -254,12 +285,26 @@ fn value_stability() {
     assert_eq!(got, PINNED);
 }
 
-const PINNED: [u64; 10] = [0; 10];
+const PINNED: [u64; 10] = [
+    13_834_621_240_294_920_284,
+    4_602_678_819_172_646_912,
+    13_834_631_335_109_696_842,
+    4_635_516_817_048_513_818,
+    4_632_784_007_704_173_798,
+    13_834_108_036_978_412_611,
+    4_602_678_819_172_646_912,
+    13_834_870_153_768_382_576,
+    4_635_451_201_453_041_980,
+    4_633_511_872_104_620_539,
+];
 
 /// Batch means of a per-step observable: `(mean, standard error, batches)`.
 fn batch_means(samples: &[f64], batches: usize) -> (f64, f64) {
     let len = samples.len() / batches;
-    let means: Vec<f64> = samples.chunks_exact(len).map(|c| c.iter().sum::<f64>() / len as f64).collect();
+    let means: Vec<f64> = samples
+        .chunks_exact(len)
+        .map(|c| c.iter().sum::<f64>() / len as f64)
+        .collect();
     let b = means.len() as f64;
     let mean = means.iter().sum::<f64>() / b;
     let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (b - 1.0);
@@ -294,8 +339,14 @@ fn crank_nicolson_equilibrium_variance_is_rho_over_dx() {
     }
     let (v, v_err) = batch_means(&var, 50);
     let (c, c_err) = batch_means(&cov, 50);
-    assert!((v - 1.0).abs() < 5.0 * v_err, "variance / (rho/dx) = {v} +- {v_err}");
-    assert!(c.abs() < 5.0 * c_err, "neighbour covariance / (rho/dx) = {c} +- {c_err}");
+    assert!(
+        (v - 1.0).abs() < 5.0 * v_err,
+        "variance / (rho/dx) = {v} +- {v_err}"
+    );
+    assert!(
+        c.abs() < 5.0 * c_err,
+        "neighbour covariance / (rho/dx) = {c} +- {c_err}"
+    );
     // The estimate must be sharp enough to mean something (a 10% error would show).
     assert!(v_err < 0.01, "standard error {v_err}");
 }
@@ -307,7 +358,10 @@ fn crank_nicolson_equilibrium_variance_is_rho_over_dx() {
 #[test]
 fn explicit_one_step_noise_has_the_fluctuating_diffusion_variance() {
     let (dx, d, dt, rho0) = (0.1, 1.0, 0.0025, 1000.0);
-    let fresh = block(DiffusionParams::stochastic(1, dx, d, dt, Scheme::Explicit), &[rho0]);
+    let fresh = block(
+        DiffusionParams::stochastic(1, dx, d, dt, Scheme::Explicit),
+        &[rho0],
+    );
     let mut r = stream(12, 0, Component::Other(2));
     let samples = 20_000;
     let expected = 4.0 * d * dt * rho0 / dx.powi(3);
@@ -325,5 +379,8 @@ fn explicit_one_step_noise_has_the_fluctuating_diffusion_variance() {
     let var = sum_sq / n; // the mean is known to be 0
     assert!(mean.abs() < 5.0 * (expected / n).sqrt(), "mean {mean}");
     let rel = var / expected - 1.0;
-    assert!(rel.abs() < 5.0 * (2.0 / n).sqrt(), "variance ratio - 1 = {rel}");
+    assert!(
+        rel.abs() < 5.0 * (2.0 / n).sqrt(),
+        "variance ratio - 1 = {rel}"
+    );
 }

@@ -78,7 +78,13 @@ impl TrainContinuum {
     /// # Errors
     /// [`SpdeError`] if the block is empty, lengths differ, a value is not finite, `tau` or
     /// `dt` is not positive, or `dt > tau` (the explicit bound, `lambda = dt/(2 tau) <= 1/2`).
-    pub fn new(n: Vec<f64>, p: Vec<f64>, tau: f64, dt: f64, noisy: Vec<bool>) -> Result<Self, SpdeError> {
+    pub fn new(
+        n: Vec<f64>,
+        p: Vec<f64>,
+        tau: f64,
+        dt: f64,
+        noisy: Vec<bool>,
+    ) -> Result<Self, SpdeError> {
         let cells = n.len();
         if cells == 0 {
             return Err(SpdeError::NoCells);
@@ -89,16 +95,29 @@ impl TrainContinuum {
             }
         }
         if dt > tau {
-            return Err(SpdeError::ExplicitUnstable { dt, dt_max: tau, lambda: dt / (2.0 * tau) });
+            return Err(SpdeError::ExplicitUnstable {
+                dt,
+                dt_max: tau,
+                lambda: dt / (2.0 * tau),
+            });
         }
         if p.len() != cells {
-            return Err(SpdeError::InitialLength { cells, got: p.len() });
+            return Err(SpdeError::InitialLength {
+                cells,
+                got: p.len(),
+            });
         }
         if noisy.len() != cells + 1 {
-            return Err(SpdeError::NoiseMaskLength { cells, got: noisy.len() });
+            return Err(SpdeError::NoiseMaskLength {
+                cells,
+                got: noisy.len(),
+            });
         }
         if let Some((cell, &value)) = n.iter().chain(&p).enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(SpdeError::NonFiniteInitial { cell: cell % cells, value });
+            return Err(SpdeError::NonFiniteInitial {
+                cell: cell % cells,
+                value,
+            });
         }
         Ok(Self {
             rdt: 0.5 / tau * dt,
@@ -196,25 +215,52 @@ impl TrainContinuum {
 
     /// Advance one step with `left` and `right` beyond the end faces. Returns what entered
     /// the block through them.
-    pub fn step<R: Rng + ?Sized>(&mut self, left: TrainEdge, right: TrainEdge, rng: &mut R) -> TrainTransfer {
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        left: TrainEdge,
+        right: TrainEdge,
+        rng: &mut R,
+    ) -> TrainTransfer {
         let m = self.cells();
         let rdt = self.rdt;
         for f in 0..=m {
-            let edge = if f == 0 { Some(left) } else if f == m { Some(right) } else { None };
+            let edge = if f == 0 {
+                Some(left)
+            } else if f == m {
+                Some(right)
+            } else {
+                None
+            };
             let (mass, mom) = match edge {
                 Some(TrainEdge::Transfer { mass, momentum }) => {
-                    if f == 0 { (mass, momentum) } else { (-mass, -momentum) }
+                    if f == 0 {
+                        (mass, momentum)
+                    } else {
+                        (-mass, -momentum)
+                    }
                 }
                 _ => {
                     let noisy = self.noisy[f];
                     // Left source a, right source b: a cell or a platform.
                     let (na, va) = match (f, left) {
-                        (0, TrainEdge::Platform { passengers, velocity }) => (passengers, velocity),
+                        (
+                            0,
+                            TrainEdge::Platform {
+                                passengers,
+                                velocity,
+                            },
+                        ) => (passengers, velocity),
                         (0, _) => unreachable!("a transfer edge is handled above"),
                         _ => (self.n[f - 1], self.source_velocity(f - 1)),
                     };
                     let (nb, vb) = match (f == m, right) {
-                        (true, TrainEdge::Platform { passengers, velocity }) => (passengers, velocity),
+                        (
+                            true,
+                            TrainEdge::Platform {
+                                passengers,
+                                velocity,
+                            },
+                        ) => (passengers, velocity),
                         (true, _) => unreachable!("a transfer edge is handled above"),
                         _ => (self.n[f], self.source_velocity(f)),
                     };
@@ -249,7 +295,10 @@ mod tests {
     use proptest::prelude::*;
 
     const fn plat(n: f64, v: f64) -> TrainEdge {
-        TrainEdge::Platform { passengers: n, velocity: v }
+        TrainEdge::Platform {
+            passengers: n,
+            velocity: v,
+        }
     }
 
     #[test]
@@ -264,7 +313,8 @@ mod tests {
     #[test]
     fn deterministic_relaxes_to_linear_profiles() {
         let m = 9;
-        let mut c = TrainContinuum::new(vec![50.0; m], vec![0.0; m], 1.0, 0.5, vec![false; m + 1]).unwrap();
+        let mut c =
+            TrainContinuum::new(vec![50.0; m], vec![0.0; m], 1.0, 0.5, vec![false; m + 1]).unwrap();
         let mut rng = stream(1, 0, Component::Other(0));
         for _ in 0..4000 {
             c.step(plat(100.0, -1.0), plat(200.0, 2.0), &mut rng);

@@ -40,7 +40,10 @@ impl Factor {
             let d = 1.0 + h * f64::from(faces);
             let p = d - h * h * prev_inv;
             let inv = 1.0 / p;
-            pivots.push(Pivot { inv, h_inv: h * inv });
+            pivots.push(Pivot {
+                inv,
+                h_inv: h * inv,
+            });
             prev_inv = inv;
         }
         Self { pivots }
@@ -100,7 +103,10 @@ mod tests {
                     f.solve(&mut r);
                     let scale = 1.0 + 2.0 * h;
                     for (a, b) in r.iter().zip(&x) {
-                        assert!((a - b).abs() <= 16.0 * n as f64 * f64::EPSILON * scale, "n={n} h={h} {a} vs {b}");
+                        assert!(
+                            (a - b).abs() <= 16.0 * n as f64 * f64::EPSILON * scale,
+                            "n={n} h={h} {a} vs {b}"
+                        );
                     }
                 }
             }

@@ -227,10 +227,10 @@ fn pinned_outputs_for_a_fixed_seed() {
     assert_eq!(crossings, PINNED_CROSSINGS);
 }
 
-const PINNED_COUNTS: &[u64] = &[17, 36, 55, 62, 48, 27];
+const PINNED_COUNTS: &[u64] = &[25, 25, 49, 64, 56, 27];
 const PINNED_CROSSINGS: Crossings = Crossings {
-    left_in: 28,
-    left_out: 13,
-    right_in: 8,
-    right_out: 11,
+    left_in: 31,
+    left_out: 16,
+    right_in: 7,
+    right_out: 9,
 };

@@ -1,6 +1,7 @@
 //! What both walker methods share: their parameters and the cached samplers of the hot
 //! loops.
 
+mod btrs;
 mod params;
 mod sampler;
 

@@ -1,6 +1,7 @@
 //! Samplers that the hot loops keep between steps, so that a parameter that repeats does
 //! not rebuild its distribution (SPEC §9: a rebuild costs more than the draw).
 
+use super::btrs::btrs;
 use ar_core::Fill;
 use rand::Rng;
 use rand_distr::{Binomial, Distribution, Poisson};
@@ -28,7 +29,7 @@ impl FillSampler {
     /// A count with mean `mean` by the fill rule (`0` for a mean that is not positive).
     #[inline]
     pub(crate) fn sample<R: Rng + ?Sized>(&mut self, mean: f64, rng: &mut R) -> u64 {
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return 0;
         }
         match self.fill {
@@ -40,7 +41,7 @@ impl FillSampler {
     /// `Poisson(mean)` whatever the fill rule (`0` for a mean that is not positive).
     #[inline]
     pub(crate) fn poisson<R: Rng + ?Sized>(&mut self, mean: f64, rng: &mut R) -> u64 {
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return 0;
         }
         // NaN start value: the first call always builds.
@@ -58,13 +59,19 @@ impl FillSampler {
 
 /// `Bin(n, p)` for a fixed `p` and varying `n`.
 ///
-/// rand_distr's inversion method (used while `n min(p, 1-p) < 10`) computes `q^n` with a
-/// `powf` at construction, which costs as much as the draw itself; for those `n` the
-/// samplers are built once and looked up. Larger `n` use BTPE, whose set-up is a square
-/// root. Table and fresh sampler are the same value, so the draws are identical.
+/// While `n min(p, 1-p) < 10` the draw is rand_distr's inversion (BINV), whose set-up
+/// computes `q^n` with a `powf` that costs as much as the draw itself: for `n` below
+/// [`TABLE_MAX`] those samplers are built once and looked up (table and fresh sampler are
+/// the same value, so the draws are identical). Beyond, [`btrs`] (transformed rejection,
+/// about half the cost of rand_distr's BTPE and a set-up of one square root).
 #[derive(Debug, Clone)]
 pub(crate) struct BinomialTable {
     p: f64,
+    /// `min(p, 1 - p)` and whether `p` was flipped to it.
+    q: f64,
+    flipped: bool,
+    /// `ln(q / (1 - q))`.
+    lqq: f64,
     table: Vec<Binomial>,
 }
 
@@ -81,14 +88,18 @@ impl BinomialTable {
         );
         let q = p.min(1.0 - p);
         let len = if q > 0.0 {
-            ((10.0 / q).ceil() as usize)
-                .saturating_add(1)
-                .min(TABLE_MAX)
+            ((10.0 / q).ceil() as usize).min(TABLE_MAX)
         } else {
             0
         };
         let table = (0..len as u64).map(|n| binomial(n, p)).collect();
-        Self { p, table }
+        Self {
+            p,
+            q,
+            flipped: p > 0.5,
+            lqq: (q / (1.0 - q)).ln(),
+            table,
+        }
     }
 
     /// One draw of `Bin(n, p)`; no draw at all for `n = 0`.
@@ -97,9 +108,18 @@ impl BinomialTable {
         if n == 0 {
             return 0;
         }
-        match self.table.get(n as usize) {
-            Some(b) => b.sample(rng),
-            None => binomial(n, self.p).sample(rng),
+        if let Some(b) = self.table.get(n as usize) {
+            return b.sample(rng);
+        }
+        // Also p = 0 or 1 (q = 0): a constant.
+        if (n as f64) * self.q < 10.0 {
+            return binomial(n, self.p).sample(rng);
+        }
+        let k = btrs(n, self.q, self.lqq, rng);
+        if self.flipped {
+            n - k
+        } else {
+            k
         }
     }
 }
@@ -130,18 +150,31 @@ mod tests {
     }
 
     #[test]
-    fn table_draws_the_bits_of_a_fresh_binomial() {
+    fn table_draws_the_bits_of_rand_distr_while_n_p_is_small() {
         let t = BinomialTable::new(0.025);
         let mut a = seed::stream(4, 0, seed::Component::Other(1));
         let mut b = a.clone();
-        for n in [1u64, 7, 399, 400, 401, 511, 512, 10_000, 3] {
+        for n in [1u64, 7, 398, 399, 3] {
             assert_eq!(
                 t.sample(n, &mut a),
                 Binomial::new(n, 0.025).unwrap().sample(&mut b)
             );
         }
+        // n p >= 10: BTRS; flipped for p > 1/2.
+        let t = BinomialTable::new(0.75);
+        assert_eq!(
+            t.sample(600, &mut a.clone()),
+            600 - btrs(600, 0.25, (1.0f64 / 3.0).ln(), &mut a)
+        );
         assert_eq!(t.sample(0, &mut a), 0);
         assert_eq!(BinomialTable::new(1.0).sample(17, &mut a), 17);
         assert_eq!(BinomialTable::new(0.0).sample(17, &mut a), 0);
+        // Beyond the table but n p < 10: a fresh rand_distr sampler.
+        let t = BinomialTable::new(0.001);
+        let mut b = a.clone();
+        assert_eq!(
+            t.sample(5000, &mut a),
+            Binomial::new(5000, 0.001).unwrap().sample(&mut b)
+        );
     }
 }

@@ -1,0 +1,150 @@
+//! Binomial variates by transformed rejection with squeeze, BTRS (W. Hörmann, "The
+//! generation of binomial random variates", J. Statist. Comput. Simul. 46 (1993) 101–110),
+//! for `n min(p, 1-p) >= 10`.
+//!
+//! A proposal `k` is accepted on the cheap squeeze (about 90 % of draws at large `n p`,
+//! 60 % near `n p = 25`), otherwise by comparing `ln v` with the exact `ln(f(k) / f(m))` of
+//! the binomial pmf `f` (mode `m`), whose factorials are written as Stirling's formula plus
+//! its error term `fc`: tabulated to double precision for `k < 10`, five terms of the
+//! asymptotic series beyond (truncation error below `1e-14`). The accepted `k` therefore has
+//! the binomial distribution to double precision, as rand_distr's BTPE, at about half its
+//! cost.
+
+use rand::Rng;
+
+/// `fc(k) = ln k! - [(k + 1/2) ln(k + 1) - (k + 1) + ln(2 pi)/2]`, `k = 0..10`.
+const FC: [f64; 10] = [
+    0.081_061_466_795_327_26,
+    0.041_340_695_955_409_29,
+    0.027_677_925_684_998_34,
+    0.020_790_672_103_765_09,
+    0.016_644_691_189_821_19,
+    0.013_876_128_823_070_75,
+    0.011_896_709_945_891_77,
+    0.010_411_265_261_972_09,
+    0.009_255_462_182_712_733,
+    0.008_330_563_433_362_87,
+];
+
+/// The Stirling error `fc(k)` (see [`FC`]).
+pub(crate) fn fc(k: f64) -> f64 {
+    if k < 10.0 {
+        return FC[k as usize];
+    }
+    let x = k + 1.0;
+    let x2 = 1.0 / (x * x);
+    // 1/(12x) - 1/(360x^3) + 1/(1260x^5) - 1/(1680x^7) + 1/(1188x^9)
+    (1.0 / 12.0 - x2 * (1.0 / 360.0 - x2 * (1.0 / 1260.0 - x2 * (1.0 / 1680.0 - x2 / 1188.0)))) / x
+}
+
+/// One draw of `Bin(n, p)` for `0 < p <= 1/2` and `n p >= 10`; `lpq = ln(p / (1 - p))`.
+pub(crate) fn btrs<R: Rng + ?Sized>(n: u64, p: f64, lpq: f64, rng: &mut R) -> u64 {
+    let nf = n as f64;
+    let q = 1.0 - p;
+    let spq = (nf * p * q).sqrt();
+    let b = 1.15 + 2.53 * spq;
+    let a = -0.0873 + 0.0248 * b + 0.01 * p;
+    let c = nf * p + 0.5;
+    let alpha = (2.83 + 5.1 / b) * spq;
+    let v_r = 0.92 - 4.2 / b;
+    let m = ((nf + 1.0) * p).floor();
+    // ln f(m) up to the terms that cancel against ln f(k).
+    let h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
+    loop {
+        let u = rng.random::<f64>() - 0.5;
+        let v: f64 = rng.random();
+        let us = 0.5 - u.abs();
+        let k = ((2.0 * a / us + b) * u + c).floor();
+        // Also rejects the NaN/-inf of us = 0.
+        if !(k >= 0.0 && k <= nf) {
+            continue;
+        }
+        if us >= 0.07 && v <= v_r {
+            return k as u64;
+        }
+        let lv = (v * alpha / (a / (us * us) + b)).ln();
+        let lf = h
+            + (nf + 1.0) * ((nf - m + 1.0) / (nf - k + 1.0)).ln()
+            + (k + 0.5) * (((nf - k + 1.0) / (k + 1.0)).ln() + lpq)
+            - fc(k)
+            - fc(nf - k);
+        if lv <= lf {
+            return k as u64;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ar_core::seed;
+
+    #[test]
+    fn stirling_error_matches_log_factorials() {
+        let mut ln_fact = 0.0f64;
+        let half_ln_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+        for k in 0..40u32 {
+            if k > 0 {
+                ln_fact += (k as f64).ln();
+            }
+            let kf = k as f64;
+            let direct = ln_fact - ((kf + 0.5) * (kf + 1.0).ln() - (kf + 1.0) + half_ln_2pi);
+            // Direct evaluation loses ~1e-14 to cancellation; the series is better.
+            assert!(
+                (fc(kf) - direct).abs() < 1e-13,
+                "k = {k}: {} vs {direct}",
+                fc(kf)
+            );
+        }
+    }
+
+    /// Chi-square goodness of fit against the exact pmf (ratio recursion from k = 0), cells
+    /// with expected count >= 20, tails pooled. Threshold: the Wilson–Hilferty upper
+    /// quantile at a false-positive rate of 1e-6 per case (z = 4.75).
+    #[test]
+    fn btrs_has_the_binomial_distribution() {
+        let mut rng = seed::stream(77, 0, seed::Component::Other(3));
+        for (n, p) in [
+            (40u64, 0.25f64),
+            (1000, 0.025),
+            (1000, 0.5),
+            (100_000, 0.025),
+        ] {
+            let draws = 100_000usize;
+            let lpq = (p / (1.0 - p)).ln();
+            let mut hist = std::collections::HashMap::new();
+            for _ in 0..draws {
+                *hist.entry(btrs(n, p, lpq, &mut rng)).or_insert(0usize) += 1;
+            }
+            // Exact pmf by ratios from k = 0 in log space.
+            let nf = n as f64;
+            let mut lpmf = vec![nf * (1.0 - p).ln()];
+            for k in 1..=n {
+                let kf = k as f64;
+                lpmf.push(lpmf[k as usize - 1] + ((nf - kf + 1.0) / kf).ln() + lpq);
+            }
+            // (observed, expected) per cell; the leftover upper tail joins the last cell.
+            let mut bins: Vec<(f64, f64)> = Vec::new();
+            let (mut obs_acc, mut exp_acc) = (0.0, 0.0);
+            for k in 0..=n {
+                exp_acc += lpmf[k as usize].exp() * draws as f64;
+                obs_acc += *hist.get(&k).unwrap_or(&0) as f64;
+                if exp_acc >= 20.0 {
+                    bins.push((obs_acc, exp_acc));
+                    (obs_acc, exp_acc) = (0.0, 0.0);
+                }
+            }
+            let last = bins.last_mut().unwrap();
+            (last.0, last.1) = (last.0 + obs_acc, last.1 + exp_acc);
+            let chi2: f64 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
+            let cells = bins.len();
+            let df = (cells - 1) as f64;
+            let t = 2.0 / (9.0 * df);
+            let limit = df * (1.0 - t + 4.75 * t.sqrt()).powi(3);
+            assert!(
+                chi2 < limit,
+                "n = {n}, p = {p}: chi2 = {chi2} over {df} dof, limit {limit}"
+            );
+        }
+    }
+}

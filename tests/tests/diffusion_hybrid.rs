@@ -1,0 +1,123 @@
+//! Lattice-walker hybrids against their exact theory (release mode): deterministic and
+//! stochastic continuum, equilibrium and a density gradient, both couplings, `K = 1` and
+//! `K = 4` with a Crank–Nicolson continuum, a particle block in the middle; and the
+//! Gaussian-walker hybrid against its half-stochastic stand-in.
+//!
+//! Thresholds: family-wise false-positive rate `ALPHA = 1e-3` per case, Bonferroni over the
+//! means and variances of all cells, Student-t with the batch count's degrees of freedom,
+//! batch-means errors.
+
+use ar_core::system::{ContinuumKind as C, Coupling, DiffusionSystem, ParticleKind as P, Scheme};
+use ar_coupling::{diffusion::DiffusionRun, Streams};
+use ar_validation::*;
+
+const BATCHES: u64 = 64;
+
+struct Case {
+    name: &'static str,
+    continuum: C,
+    scheme: Scheme,
+    gradient: bool,
+    reflux: usize, // 0: particles-first; K: reflux with K substeps
+    block: std::ops::Range<usize>,
+}
+
+fn system(c: &Case) -> DiffusionSystem {
+    let mut s = diffusion_system(P::LatticeWalkers, c.continuum, c.scheme, c.block.clone());
+    if c.gradient {
+        s.left_density = 500.0;
+        s.right_density = 1500.0;
+    }
+    if c.reflux > 0 {
+        s.layout.coupling = Coupling::Reflux;
+        s.layout.substeps = c.reflux;
+    }
+    s
+}
+
+fn check(c: Case, seed: u64, steps: u64) {
+    let sys = system(&c);
+    let th = ar_theory::diffusion::diffusion(&sys).expect("exact theory for lattice hybrids");
+    let mut sim = DiffusionRun::new(&sys, seed, 0).expect("valid");
+    let mut rngs = Streams::new(seed, 0);
+    let every = (4 / sys.layout.substeps as u64).max(1);
+    let stats = measure(&mut sim, &mut rngs, 20_000, steps, every, BATCHES);
+    let checks = moment_checks(&stats, &th.mean, &th.cov, false);
+    assert_agrees(c.name, &checks, stats.batches().len());
+}
+
+#[test]
+fn stochastic_hybrid_equilibrium_explicit() {
+    check(Case { name: "stochastic hybrid, equilibrium", continuum: C::Stochastic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 0..10 }, 101, 1_500_000);
+}
+
+#[test]
+fn deterministic_hybrid_equilibrium_explicit() {
+    let c = Case { name: "deterministic hybrid, equilibrium", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 0..10 };
+    // The theory shows the deficit on both sides of the interface.
+    let th = ar_theory::diffusion::diffusion(&system(&c)).unwrap();
+    let rdx = 1000.0 / 0.05;
+    assert!(th.cov[9 * 20 + 9] < 0.9 * rdx, "particle cell next to the interface keeps less than 90 %");
+    assert!(th.cov[19 * 20 + 19] < 0.05 * rdx, "deep in the deterministic region the variance is nearly gone");
+    assert!(th.cov[0] > 0.9 * rdx, "far from the interface the particles are nearly Poisson");
+    check(c, 102, 1_500_000);
+}
+
+#[test]
+fn stochastic_hybrid_gradient_explicit() {
+    check(Case { name: "stochastic hybrid, gradient", continuum: C::Stochastic, scheme: Scheme::Explicit, gradient: true, reflux: 0, block: 0..10 }, 103, 1_500_000);
+}
+
+#[test]
+fn deterministic_hybrid_gradient_explicit() {
+    check(Case { name: "deterministic hybrid, gradient", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: true, reflux: 0, block: 0..10 }, 104, 1_500_000);
+}
+
+#[test]
+fn reflux_k1_crank_nicolson_stochastic() {
+    check(Case { name: "reflux K = 1, CN stochastic, gradient", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 1, block: 0..10 }, 105, 1_500_000);
+}
+
+#[test]
+fn reflux_k4_crank_nicolson_stochastic() {
+    check(Case { name: "reflux K = 4, CN stochastic, equilibrium", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: false, reflux: 4, block: 0..10 }, 106, 400_000);
+}
+
+#[test]
+fn reflux_k4_crank_nicolson_deterministic_gradient() {
+    check(Case { name: "reflux K = 4, CN deterministic, gradient", continuum: C::Deterministic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 4, block: 0..10 }, 107, 400_000);
+}
+
+#[test]
+fn particle_block_in_the_middle() {
+    check(Case { name: "particles in cells 7..14, stochastic CN, gradient", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 0, block: 6..14 }, 108, 1_500_000);
+    check(Case { name: "particles in cells 7..14, deterministic explicit", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 6..14 }, 109, 1_500_000);
+}
+
+/// Gaussian walkers have no exact hybrid theory. The article's linear stand-in for the
+/// particle/deterministic hybrid is the half-stochastic PDE (noise on faces 0..=I). They
+/// differ by design (walkers are not an explicit PDE), so this test reports the per-cell
+/// ratio and checks only that the deficit has the same shape: the measured/stand-in ratio
+/// is close to 1 everywhere (within 10 %) and the profile falls off the same way.
+#[test]
+fn gaussian_deterministic_hybrid_follows_the_half_stochastic_stand_in() {
+    let sys = diffusion_system(P::GaussianWalkers, C::Deterministic, Scheme::Explicit, 0..10);
+    assert!(ar_theory::diffusion::diffusion(&sys).is_err(), "Gaussian hybrids have no exact theory");
+    let mut stand_in = diffusion_system(P::None, C::Stochastic, Scheme::Explicit, 0..0);
+    stand_in.layout.noisy_faces = Some(11);
+    let th = ar_theory::diffusion::diffusion(&stand_in).unwrap();
+    let mut sim = DiffusionRun::new(&sys, 201, 0).unwrap();
+    let mut rngs = Streams::new(201, 0);
+    let stats = measure(&mut sim, &mut rngs, 20_000, 600_000, 4, BATCHES);
+    let t = stats.total();
+    let m = 20;
+    eprintln!("cell  measured var/(rho/dx)  stand-in  ratio  z");
+    let rdx = 1000.0 / 0.05;
+    for i in 0..m {
+        let v = t.cov(i, i);
+        let e = stats.batch_error(|b| b.cov(i, i));
+        let s = th.cov[i * m + i];
+        eprintln!("{:4}  {:.4} +- {:.4}  {:.4}  {:.3}  {:+.1}", i + 1, v / rdx, e / rdx, s / rdx, v / s, (v - s) / e);
+        assert!((v / s - 1.0).abs() < 0.10, "cell {}: ratio {}", i + 1, v / s);
+    }
+}

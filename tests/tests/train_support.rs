@@ -1,0 +1,193 @@
+//! Shared helpers of the train-model validation tests (`train_*.rs`): build a system, run
+//! it through the coupler's driver, and compare the statistics with a theory entry by entry.
+//!
+//! Thresholds: every comparison is `|measured - theory| <= Z * err` with `err` the
+//! batch-means standard error (`BATCHES` batches, so `err` carries a t-distribution with
+//! `BATCHES - 1` degrees of freedom). `Z = 5` with 50 batches gives `P(|t_49| > 5) ~ 8e-6`
+//! per entry; a test compares at most ~250 entries, so a Bonferroni bound on its false
+//! positive rate is ~2e-3.
+#![allow(dead_code)]
+
+use ar_core::stats::CovarianceStats;
+use ar_core::system::{ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem};
+use ar_core::Fill;
+use ar_coupling::train::TrainRun;
+use ar_coupling::{Simulation, Streams};
+use ar_theory::train::TrainMoments;
+use std::ops::Range;
+
+/// Standard errors allowed per entry.
+pub const Z: f64 = 5.0;
+/// Batches for batch-means errors.
+pub const BATCHES: u64 = 50;
+
+/// A train system with `m` trains, `tau = 1`, platform `(N, v)` on each side.
+pub fn system(m: usize, left: (f64, f64), right: (f64, f64), dt: f64) -> TrainSystem {
+    TrainSystem {
+        trains: m,
+        tau: 1.0,
+        left: Platform { passengers: left.0, velocity: left.1 },
+        right: Platform { passengers: right.0, velocity: right.1 },
+        dt,
+        layout: Layout {
+            particle: ParticleKind::Trains,
+            continuum: ContinuumKind::None,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..m,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+    }
+}
+
+/// Turn `sys` into a hybrid with particle trains `cells` and continuum `kind`.
+pub fn hybrid(mut sys: TrainSystem, cells: Range<usize>, kind: ContinuumKind) -> TrainSystem {
+    sys.layout.particle_cells = cells;
+    sys.layout.continuum = kind;
+    sys
+}
+
+/// Turn `sys` into a pure continuum of `kind` (noise on faces `0..noisy` if given).
+pub fn continuum(mut sys: TrainSystem, kind: ContinuumKind, noisy: Option<usize>) -> TrainSystem {
+    sys.layout.particle = ParticleKind::None;
+    sys.layout.particle_cells = 0..0;
+    sys.layout.continuum = kind;
+    sys.layout.noisy_faces = noisy;
+    sys
+}
+
+/// What a run measured.
+pub struct Measured {
+    /// Samples of `(n, v)`.
+    pub stats: CovarianceStats,
+    /// Trains.
+    pub m: usize,
+    /// Refused samples (an empty train).
+    pub empty: u64,
+    /// Continuum negative-passenger events.
+    pub negative: u64,
+    /// The finished run.
+    pub run: TrainRun,
+}
+
+impl Measured {
+    /// `<n_i>` (`i < m`) or `<v_{i-m}>`.
+    pub fn mean(&self, k: usize) -> (f64, f64) {
+        let e = self.stats.mean(k);
+        (e.value, e.err)
+    }
+    /// Covariance of observables `k`, `l`.
+    pub fn cov(&self, k: usize, l: usize) -> (f64, f64) {
+        let e = self.stats.cov(k, l);
+        (e.value, e.err)
+    }
+}
+
+/// Run `sys` (seed, replica 0): `burn_in` steps, then `samples` samples every
+/// `sample_every` steps.
+pub fn measure(sys: &TrainSystem, seed: u64, burn_in: u64, samples: u64, sample_every: u64) -> Measured {
+    let mut run = TrainRun::new(sys, seed, 0).expect("valid system");
+    let mut rngs = Streams::new(seed, 0);
+    for _ in 0..burn_in {
+        run.step(&mut rngs);
+    }
+    let d = run.observables();
+    let mut stats = CovarianceStats::new(d, CovarianceStats::batch_len_for(samples, BATCHES));
+    let mut x = vec![0.0; d];
+    for _ in 0..samples {
+        for _ in 0..sample_every {
+            run.step(&mut rngs);
+        }
+        if run.observe(&mut x) {
+            stats.push(&x);
+        }
+    }
+    stats.finish();
+    let b = run.balance();
+    assert!(b.discrepancy().abs() <= 1e-9 * (1.0 + b.current), "mass books: {b:?}");
+    let q = run.momentum_balance();
+    assert!(q.discrepancy().abs() <= 1e-8 * (1.0 + q.boundary_in + q.boundary_out), "momentum books: {q:?}");
+    Measured { stats, m: d / 2, empty: run.empty_samples(), negative: run.negative_events(), run }
+}
+
+/// Worst `|measured - theory| / err` over a set of entries, with a printed table line.
+#[derive(Debug, Default)]
+pub struct Worst {
+    /// Largest z-score.
+    pub z: f64,
+    /// Where.
+    pub at: String,
+    /// Entries compared.
+    pub count: usize,
+}
+
+impl Worst {
+    /// Record one comparison.
+    pub fn add(&mut self, label: String, measured: (f64, f64), theory: f64) {
+        let z = (measured.0 - theory).abs() / measured.1;
+        assert!(measured.1.is_finite() && measured.1 > 0.0, "{label}: no error estimate");
+        self.count += 1;
+        if z > self.z {
+            self.z = z;
+            self.at = format!("{label}: measured {:.6e} +- {:.2e}, theory {:.6e}", measured.0, measured.1, theory);
+        }
+    }
+    /// Assert the worst is within `Z`.
+    pub fn check(&self, what: &str) {
+        println!("{what}: {} entries, worst {:.2} sigma at {}", self.count, self.z, self.at);
+        assert!(self.z <= Z, "{what}: {:.2} sigma > {Z} at {}", self.z, self.at);
+    }
+}
+
+/// Compare means of n and v with the theory.
+pub fn check_means(m: &Measured, t: &TrainMoments, what: &str) {
+    let mut w = Worst::default();
+    for i in 0..m.m {
+        w.add(format!("<n_{i}>"), m.mean(i), t.mean_n[i]);
+        w.add(format!("<v_{i}>"), m.mean(m.m + i), t.mean_v[i]);
+    }
+    w.check(&format!("{what} means"));
+}
+
+/// Compare the upper triangle (diagonal included) of `<dn dn>` (`velocity = false`) or
+/// `<dv dv>` with the theory.
+pub fn check_cov(m: &Measured, t: &TrainMoments, velocity: bool, what: &str) {
+    let mut w = Worst::default();
+    let off = if velocity { m.m } else { 0 };
+    let c = if velocity { &t.cov_v } else { &t.cov_n };
+    for i in 0..m.m {
+        for j in i..m.m {
+            w.add(format!("cov({i},{j})"), m.cov(off + i, off + j), c[(i, j)]);
+        }
+    }
+    w.check(&format!("{what} {}", if velocity { "<dv dv>" } else { "<dn dn>" }));
+}
+
+/// `sum_ij <dv_i dv_j>` measured: the correlation amplitude.
+pub fn velocity_amplitude(m: &Measured) -> f64 {
+    let mut s = 0.0;
+    for i in 0..m.m {
+        for j in 0..m.m {
+            s += m.cov(m.m + i, m.m + j).0;
+        }
+    }
+    s
+}
+
+/// `sum_ij C_ij` of a theory's velocity covariance.
+pub fn theory_amplitude(t: &TrainMoments) -> f64 {
+    let c = &t.cov_v;
+    (0..c.nrows()).flat_map(|i| (0..c.ncols()).map(move |j| (i, j))).map(|(i, j)| c[(i, j)]).sum()
+}
+
+/// Print row `j` of the measured and theoretical `<dv_i dv_j>`.
+pub fn print_row(m: &Measured, t: &TrainMoments, j: usize, what: &str) {
+    println!("{what}: row j = {j} of <dv_i dv_j> (i, measured, err, theory)");
+    for i in 0..m.m {
+        let (v, e) = m.cov(m.m + i, m.m + j);
+        println!("  {i:3} {v:12.4e} {e:10.2e} {:12.4e}", t.cov_v[(i, j)]);
+    }
+}
