@@ -20,7 +20,10 @@ fn block(cells: usize, lambda: f64, scheme: Scheme, stochastic: bool) -> (Diffus
         DiffusionParams::deterministic(cells, dx, 1.0, dt, scheme)
     };
     let rho = PER_CELL / dx;
-    (Diffusion::new(p, &vec![rho; cells]).expect("valid block"), rho)
+    (
+        Diffusion::new(p, &vec![rho; cells]).expect("valid block"),
+        rho,
+    )
 }
 
 fn bench(c: &mut Criterion, name: &str, lambda: f64, scheme: Scheme, stochastic: bool) {
@@ -39,16 +42,39 @@ fn bench(c: &mut Criterion, name: &str, lambda: f64, scheme: Scheme, stochastic:
 
 fn explicit_stochastic(c: &mut Criterion) {
     // The article's step, lambda = 0.025.
-    bench(c, "spde_explicit_stochastic_step", 0.025, Scheme::Explicit, true);
+    bench(
+        c,
+        "spde_explicit_stochastic_step",
+        0.025,
+        Scheme::Explicit,
+        true,
+    );
 }
 
 fn crank_nicolson_deterministic(c: &mut Criterion) {
-    bench(c, "spde_crank_nicolson_deterministic_step", 0.5, Scheme::CrankNicolson, false);
+    bench(
+        c,
+        "spde_crank_nicolson_deterministic_step",
+        0.5,
+        Scheme::CrankNicolson,
+        false,
+    );
 }
 
 fn crank_nicolson_stochastic(c: &mut Criterion) {
-    bench(c, "spde_crank_nicolson_stochastic_step", 0.5, Scheme::CrankNicolson, true);
+    bench(
+        c,
+        "spde_crank_nicolson_stochastic_step",
+        0.5,
+        Scheme::CrankNicolson,
+        true,
+    );
 }
 
-criterion_group!(benches, explicit_stochastic, crank_nicolson_deterministic, crank_nicolson_stochastic);
+criterion_group!(
+    benches,
+    explicit_stochastic,
+    crank_nicolson_deterministic,
+    crank_nicolson_stochastic
+);
 criterion_main!(benches);

@@ -181,3 +181,11 @@ pub fn diffusion_system(
         },
     }
 }
+
+/// The seed a test uses: `base`, shifted by the environment variable
+/// `AR_VALIDATION_SEED_OFFSET` when set, so a sweep over seeds can check that a threshold
+/// does not flake (`docs/validation.md` records such sweeps).
+pub fn seed(base: u64) -> u64 {
+    let off = std::env::var("AR_VALIDATION_SEED_OFFSET").ok().and_then(|s| s.parse::<u64>().ok()).unwrap_or(0);
+    base.wrapping_add(off.wrapping_mul(1_000_003))
+}

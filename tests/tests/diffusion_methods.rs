@@ -11,6 +11,7 @@ use ar_validation::*;
 const BATCHES: u64 = 64;
 
 fn run(sys: &ar_core::system::DiffusionSystem, seed: u64, steps: u64, every: u64) -> ar_core::stats::CovarianceStats {
+    let seed = ar_validation::seed(seed);
     let mut sim = DiffusionRun::new(sys, seed, 0).expect("valid system");
     let mut rngs = Streams::new(seed, 0);
     measure(&mut sim, &mut rngs, 20_000, steps, every, BATCHES)

@@ -164,3 +164,65 @@ fn residuals_at_n_500() {
     }
     eprintln!("n = {n}: four solves in {:?}", t.elapsed());
 }
+
+#[test]
+#[ignore]
+fn tmp_timing() {
+    use std::time::Instant;
+    let n = 1000;
+    let mut rng = Rng(9);
+    let g = rng.stable(n, 0.9, false);
+    let sym = rng.stable(n, 0.9, true);
+    let t = Instant::now();
+    let _ = sym.self_adjoint_eigen(faer::Side::Lower).unwrap();
+    eprintln!("sym eig {:?}", t.elapsed());
+    let t = Instant::now();
+    let _ = &g * &sym;
+    eprintln!("matmul {:?}", t.elapsed());
+    let t = Instant::now();
+    let _ = g.eigen().unwrap();
+    eprintln!("general eigen (complex out) {:?}", t.elapsed());
+    let t = Instant::now();
+    let lu = g.partial_piv_lu();
+    eprintln!("lu {:?}", t.elapsed());
+    let t = Instant::now();
+    use faer::linalg::solvers::Solve;
+    let _ = lu.solve(&sym);
+    eprintln!("lu solve n rhs {:?}", t.elapsed());
+}
+
+#[test]
+#[ignore]
+fn tmp_timing2() {
+    use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+    use ar_core::{Fill, Grid};
+    use std::time::Instant;
+    let n = 1000;
+    let grid = Grid::new(n, 1.0).unwrap();
+    let dx = grid.dx();
+    let sys = DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: 1000.0,
+        right_density: 500.0,
+        dt: 0.025 * dx * dx,
+        layout: Layout {
+            particle: ParticleKind::LatticeWalkers,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..n / 2,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+    };
+    let t = Instant::now();
+    let th = ar_theory::diffusion::diffusion(&sys).unwrap();
+    eprintln!("build+solve {:?} residual {:e} {}", t.elapsed(), th.residual, th.solver);
+    let st = th.step.unwrap();
+    let t = Instant::now();
+    let _ = st.a.eigen().unwrap();
+    eprintln!("eigen of hybrid {:?}", t.elapsed());
+}

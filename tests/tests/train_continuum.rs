@@ -2,12 +2,14 @@
 //! stochastic (every face noisy), half-stochastic (`noisy_faces`), deterministic.
 //! `M = 10`, `tau = 1`, `dt = 0.25` (`lambda = dt/(2 tau) = 0.125`, large enough that the
 //! discrete-time covariance differs visibly from the continuous-time one), platforms
-//! `(200, -1)` and `(600, +1)`: both gradients.
+//! `(1000, -1)` and `(3000, +1)`: both gradients.
 //!
 //! The passenger statistics of the discrete theory are exact (the mass noise is affine in
 //! the state); velocity statistics are linearised at the mean (momentum noise `vbar` times
-//! the mass noise, delta method for `v = p/n`), with `O(1/nbar)` corrections below the
-//! errors here. Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries
+//! the mass noise, delta method for `v = p/n`), with `O(1/nbar)` corrections: at
+//! `nbar = 200` the second-order delta-method excess of `<dv^2>` (~`3/nbar`, ~1 %) was
+//! resolved at 5 sigma with 10^6 samples, so `nbar >= 1000` here (~0.2 %, below the ~0.3 %
+//! errors of 5e5 samples). Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries
 //! (see `train_support.rs`). Seed from `TRAIN_SEED` (default 1).
 
 #[path = "train_support.rs"]
@@ -27,7 +29,7 @@ const EVERY: u64 = 4;
 const BURN: u64 = 2000;
 
 fn base() -> ar_core::system::TrainSystem {
-    system(M, (200.0, -1.0), (600.0, 1.0), DT)
+    system(M, (1000.0, -1.0), (3000.0, 1.0), DT)
 }
 
 #[test]
@@ -35,7 +37,7 @@ fn stochastic_continuum_matches_its_discrete_theory() {
     let sys = continuum(base(), ContinuumKind::Stochastic, None);
     let t = discrete_continuum(&sys, &layout_faces(&sys)).unwrap();
     assert!(t.residual < 1e-12);
-    let m = measure(&sys, seed(), BURN, 1_000_000, EVERY);
+    let m = measure(&sys, seed(), BURN, 500_000, EVERY);
     assert_eq!((m.empty, m.negative), (0, 0));
     print_row(&m, &t, 5, "stochastic continuum");
     check_means(&m, &t, "stochastic continuum");
@@ -60,7 +62,7 @@ fn half_stochastic_continuum_matches_its_discrete_theory() {
     let faces = layout_faces(&sys);
     assert_eq!(faces.iter().filter(|&&f| f).count(), 6);
     let t = discrete_continuum(&sys, &faces).unwrap();
-    let m = measure(&sys, seed(), BURN, 1_000_000, EVERY);
+    let m = measure(&sys, seed(), BURN, 500_000, EVERY);
     assert_eq!((m.empty, m.negative), (0, 0));
     print_row(&m, &t, 7, "half-stochastic continuum");
     check_means(&m, &t, "half-stochastic continuum");

@@ -29,7 +29,7 @@ use ar_core::Edge;
 use rand::Rng;
 
 /// The Crank–Nicolson solver of one block: the factors of the four end-face-kind
-/// combinations, built once, and the scratch of the forward sweep, so a step allocates
+/// combinations, built once, and the scratch of the two sweeps, so a step allocates
 /// nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CrankNicolson {

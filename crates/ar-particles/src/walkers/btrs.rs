@@ -48,8 +48,8 @@ pub(crate) fn btrs<R: Rng + ?Sized>(n: u64, p: f64, lpq: f64, rng: &mut R) -> u6
     let alpha = (2.83 + 5.1 / b) * spq;
     let v_r = 0.92 - 4.2 / b;
     let m = ((nf + 1.0) * p).floor();
-    // ln f(m) up to the terms that cancel against ln f(k).
-    let h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
+    // ln f(m) up to the terms that cancel against ln f(k); only the slow path needs it.
+    let mut h = f64::NAN;
     loop {
         let u = rng.random::<f64>() - 0.5;
         let v: f64 = rng.random();
@@ -63,6 +63,9 @@ pub(crate) fn btrs<R: Rng + ?Sized>(n: u64, p: f64, lpq: f64, rng: &mut R) -> u6
             return k as u64;
         }
         let lv = (v * alpha / (a / (us * us) + b)).ln();
+        if h.is_nan() {
+            h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
+        }
         let lf = h
             + (nf + 1.0) * ((nf - m + 1.0) / (nf - k + 1.0)).ln()
             + (k + 0.5) * (((nf - k + 1.0) / (k + 1.0)).ln() + lpq)
