@@ -10,7 +10,9 @@ use rand::Rng;
 fn covariance(c: &mut Criterion) {
     let m = 100;
     let mut rng = ar_core::seed::stream(1, 0, ar_core::seed::Component::Other(0));
-    let samples: Vec<Vec<f64>> = (0..1024).map(|_| (0..m).map(|_| rng.random::<f64>()).collect()).collect();
+    let samples: Vec<Vec<f64>> = (0..1024)
+        .map(|_| (0..m).map(|_| rng.random::<f64>()).collect())
+        .collect();
     let mut g = c.benchmark_group("covariance_m100");
     g.throughput(Throughput::Elements(samples.len() as u64));
     g.bench_function("blocked_push", |b| {
@@ -39,7 +41,13 @@ fn covariance(c: &mut Criterion) {
     g.finish();
 }
 
-fn system(particle: ParticleKind, continuum: ContinuumKind, scheme: Scheme, coupling: Coupling, k: usize) -> DiffusionSystem {
+fn system(
+    particle: ParticleKind,
+    continuum: ContinuumKind,
+    scheme: Scheme,
+    coupling: Coupling,
+    k: usize,
+) -> DiffusionSystem {
     let grid = Grid::new(20, 1.0).unwrap();
     DiffusionSystem {
         grid,
@@ -65,10 +73,46 @@ fn hybrid_steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("hybrid_step_m20");
     g.throughput(Throughput::Elements(20));
     let cases = [
-        ("lattice_stochastic_explicit", system(ParticleKind::LatticeWalkers, ContinuumKind::Stochastic, Scheme::Explicit, Coupling::ParticlesFirst, 1)),
-        ("lattice_deterministic_explicit", system(ParticleKind::LatticeWalkers, ContinuumKind::Deterministic, Scheme::Explicit, Coupling::ParticlesFirst, 1)),
-        ("lattice_stochastic_cn_reflux_k4", system(ParticleKind::LatticeWalkers, ContinuumKind::Stochastic, Scheme::CrankNicolson, Coupling::Reflux, 4)),
-        ("gaussian_stochastic_explicit", system(ParticleKind::GaussianWalkers, ContinuumKind::Stochastic, Scheme::Explicit, Coupling::ParticlesFirst, 1)),
+        (
+            "lattice_stochastic_explicit",
+            system(
+                ParticleKind::LatticeWalkers,
+                ContinuumKind::Stochastic,
+                Scheme::Explicit,
+                Coupling::ParticlesFirst,
+                1,
+            ),
+        ),
+        (
+            "lattice_deterministic_explicit",
+            system(
+                ParticleKind::LatticeWalkers,
+                ContinuumKind::Deterministic,
+                Scheme::Explicit,
+                Coupling::ParticlesFirst,
+                1,
+            ),
+        ),
+        (
+            "lattice_stochastic_cn_reflux_k4",
+            system(
+                ParticleKind::LatticeWalkers,
+                ContinuumKind::Stochastic,
+                Scheme::CrankNicolson,
+                Coupling::Reflux,
+                4,
+            ),
+        ),
+        (
+            "gaussian_stochastic_explicit",
+            system(
+                ParticleKind::GaussianWalkers,
+                ContinuumKind::Stochastic,
+                Scheme::Explicit,
+                Coupling::ParticlesFirst,
+                1,
+            ),
+        ),
     ];
     for (name, sys) in cases {
         let mut run = DiffusionRun::new(&sys, 1, 0).unwrap();

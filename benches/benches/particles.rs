@@ -9,7 +9,14 @@ use std::hint::black_box;
 /// `cells` cells on `[0, 1]`, `D = 1`, `lambda = 0.025` (the article's step).
 fn params(cells: usize) -> WalkerParams {
     let dx = 1.0 / cells as f64;
-    WalkerParams { cells, dx, diffusion: 1.0, dt: 0.025 * dx * dx, left_fill: Fill::Poisson, right_fill: Fill::Poisson }
+    WalkerParams {
+        cells,
+        dx,
+        diffusion: 1.0,
+        dt: 0.025 * dx * dx,
+        left_fill: Fill::Poisson,
+        right_fill: Fill::Poisson,
+    }
 }
 
 fn gaussian(c: &mut Criterion) {

@@ -36,7 +36,9 @@ fn hybrid(n: usize) -> ar_theory::LinearStep {
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("discrete_lyapunov");
-    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
     for n in [100usize, 400, 1000] {
         let lam = 0.025;
         let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {

@@ -11,18 +11,45 @@ use ar_core::stats::CovarianceStats;
 /// Standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9).
 pub fn normal_quantile(p: f64) -> f64 {
     assert!(p > 0.0 && p < 1.0, "probability {p}");
-    const A: [f64; 6] = [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.383577518672690e2, -3.066479806614716e1, 2.506628277459239];
-    const B: [f64; 5] = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
-    const C: [f64; 6] = [-7.784894002430293e-3, -3.223964580411365e-1, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
-    const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383577518672690e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
     let plow = 0.02425;
     if p < plow {
         let q = (-2.0 * p.ln()).sqrt();
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5]) / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
     } else if p <= 1.0 - plow {
         let q = p - 0.5;
         let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
     } else {
         -normal_quantile(1.0 - p)
     }
@@ -41,7 +68,10 @@ pub fn t_quantile(p: f64, dof: f64) -> f64 {
 /// Two-sided threshold on `|measured - theory| / err` for `comparisons` tests at family-wise
 /// false-positive rate `alpha` with errors from `batches` batches.
 pub fn threshold(alpha: f64, comparisons: usize, batches: usize) -> f64 {
-    t_quantile(1.0 - alpha / (2.0 * comparisons as f64), (batches - 1) as f64)
+    t_quantile(
+        1.0 - alpha / (2.0 * comparisons as f64),
+        (batches - 1) as f64,
+    )
 }
 
 /// The family-wise false-positive rate used by every validation test.
@@ -69,13 +99,28 @@ impl Check {
 
 /// Checks of every mean and variance of `stats` against `mean` and the diagonal of `cov`
 /// (row-major), plus the nearest-neighbour covariances when `neighbours` is set.
-pub fn moment_checks(stats: &CovarianceStats, mean: &[f64], cov: &[f64], neighbours: bool) -> Vec<Check> {
+pub fn moment_checks(
+    stats: &CovarianceStats,
+    mean: &[f64],
+    cov: &[f64],
+    neighbours: bool,
+) -> Vec<Check> {
     let m = stats.dim();
     let t = stats.total();
     let mut out = Vec::new();
     for i in 0..m {
-        out.push(Check { label: format!("mean[{}]", i + 1), value: t.mean()[i], err: stats.batch_error(|b| b.mean()[i]), theory: mean[i] });
-        out.push(Check { label: format!("var[{}]", i + 1), value: t.cov(i, i), err: stats.batch_error(|b| b.cov(i, i)), theory: cov[i * m + i] });
+        out.push(Check {
+            label: format!("mean[{}]", i + 1),
+            value: t.mean()[i],
+            err: stats.batch_error(|b| b.mean()[i]),
+            theory: mean[i],
+        });
+        out.push(Check {
+            label: format!("var[{}]", i + 1),
+            value: t.cov(i, i),
+            err: stats.batch_error(|b| b.cov(i, i)),
+            theory: cov[i * m + i],
+        });
         if neighbours && i + 1 < m {
             out.push(Check {
                 label: format!("cov[{},{}]", i + 1, i + 2),
@@ -97,7 +142,14 @@ pub fn report(name: &str, checks: &[Check], batches: usize) -> (f64, f64) {
     }
     eprintln!("{name}: {} comparisons, {batches} batches, max |z| = {worst:.2}, threshold {thr:.2} (family-wise alpha {ALPHA})", checks.len());
     for c in checks.iter().filter(|c| c.z().abs() > 0.75 * thr) {
-        eprintln!("  {}: {:.6} +- {:.6} vs theory {:.6} (z = {:.2})", c.label, c.value, c.err, c.theory, c.z());
+        eprintln!(
+            "  {}: {:.6} +- {:.6} vs theory {:.6} (z = {:.2})",
+            c.label,
+            c.value,
+            c.err,
+            c.theory,
+            c.z()
+        );
     }
     (worst, thr)
 }
@@ -109,7 +161,10 @@ pub fn report(name: &str, checks: &[Check], batches: usize) -> (f64, f64) {
 #[track_caller]
 pub fn assert_agrees(name: &str, checks: &[Check], batches: usize) {
     let (worst, thr) = report(name, checks, batches);
-    assert!(worst <= thr, "{name}: max |z| = {worst:.2} exceeds {thr:.2}");
+    assert!(
+        worst <= thr,
+        "{name}: max |z| = {worst:.2} exceeds {thr:.2}"
+    );
 }
 
 #[cfg(test)]
@@ -137,7 +192,10 @@ pub fn measure(
 ) -> CovarianceStats {
     let mut obs = vec![0.0; sim.observables()];
     let m = obs.len();
-    let mut stats = CovarianceStats::new(m, CovarianceStats::batch_len_for(steps / sample_every, batches));
+    let mut stats = CovarianceStats::new(
+        m,
+        CovarianceStats::batch_len_for(steps / sample_every, batches),
+    );
     for _ in 0..burn_in {
         sim.step(rngs);
     }
@@ -186,6 +244,9 @@ pub fn diffusion_system(
 /// `AR_VALIDATION_SEED_OFFSET` when set, so a sweep over seeds can check that a threshold
 /// does not flake (`docs/validation.md` records such sweeps).
 pub fn seed(base: u64) -> u64 {
-    let off = std::env::var("AR_VALIDATION_SEED_OFFSET").ok().and_then(|s| s.parse::<u64>().ok()).unwrap_or(0);
+    let off = std::env::var("AR_VALIDATION_SEED_OFFSET")
+        .ok()
+        .and_then(|s| s.parse::<u64>().ok())
+        .unwrap_or(0);
     base.wrapping_add(off.wrapping_mul(1_000_003))
 }

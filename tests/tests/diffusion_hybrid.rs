@@ -49,50 +49,154 @@ fn check(c: Case, seed: u64, steps: u64) {
 
 #[test]
 fn stochastic_hybrid_equilibrium_explicit() {
-    check(Case { name: "stochastic hybrid, equilibrium", continuum: C::Stochastic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 0..10 }, 101, 1_500_000);
+    check(
+        Case {
+            name: "stochastic hybrid, equilibrium",
+            continuum: C::Stochastic,
+            scheme: Scheme::Explicit,
+            gradient: false,
+            reflux: 0,
+            block: 0..10,
+        },
+        101,
+        1_500_000,
+    );
 }
 
 #[test]
 fn deterministic_hybrid_equilibrium_explicit() {
-    let c = Case { name: "deterministic hybrid, equilibrium", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 0..10 };
+    let c = Case {
+        name: "deterministic hybrid, equilibrium",
+        continuum: C::Deterministic,
+        scheme: Scheme::Explicit,
+        gradient: false,
+        reflux: 0,
+        block: 0..10,
+    };
     // The theory shows the deficit on both sides of the interface.
     let th = ar_theory::diffusion::diffusion(&system(&c)).unwrap();
     let rdx = 1000.0 / 0.05;
-    assert!(th.cov[9 * 20 + 9] < 0.9 * rdx, "particle cell next to the interface keeps less than 90 %");
-    assert!(th.cov[19 * 20 + 19] < 0.05 * rdx, "deep in the deterministic region the variance is nearly gone");
-    assert!(th.cov[0] > 0.9 * rdx, "far from the interface the particles are nearly Poisson");
+    assert!(
+        th.cov[9 * 20 + 9] < 0.9 * rdx,
+        "particle cell next to the interface keeps less than 90 %"
+    );
+    assert!(
+        th.cov[19 * 20 + 19] < 0.05 * rdx,
+        "deep in the deterministic region the variance is nearly gone"
+    );
+    assert!(
+        th.cov[0] > 0.9 * rdx,
+        "far from the interface the particles are nearly Poisson"
+    );
     check(c, 102, 1_500_000);
 }
 
 #[test]
 fn stochastic_hybrid_gradient_explicit() {
-    check(Case { name: "stochastic hybrid, gradient", continuum: C::Stochastic, scheme: Scheme::Explicit, gradient: true, reflux: 0, block: 0..10 }, 103, 1_500_000);
+    check(
+        Case {
+            name: "stochastic hybrid, gradient",
+            continuum: C::Stochastic,
+            scheme: Scheme::Explicit,
+            gradient: true,
+            reflux: 0,
+            block: 0..10,
+        },
+        103,
+        1_500_000,
+    );
 }
 
 #[test]
 fn deterministic_hybrid_gradient_explicit() {
-    check(Case { name: "deterministic hybrid, gradient", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: true, reflux: 0, block: 0..10 }, 104, 1_500_000);
+    check(
+        Case {
+            name: "deterministic hybrid, gradient",
+            continuum: C::Deterministic,
+            scheme: Scheme::Explicit,
+            gradient: true,
+            reflux: 0,
+            block: 0..10,
+        },
+        104,
+        1_500_000,
+    );
 }
 
 #[test]
 fn reflux_k1_crank_nicolson_stochastic() {
-    check(Case { name: "reflux K = 1, CN stochastic, gradient", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 1, block: 0..10 }, 105, 1_500_000);
+    check(
+        Case {
+            name: "reflux K = 1, CN stochastic, gradient",
+            continuum: C::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            gradient: true,
+            reflux: 1,
+            block: 0..10,
+        },
+        105,
+        1_500_000,
+    );
 }
 
 #[test]
 fn reflux_k4_crank_nicolson_stochastic() {
-    check(Case { name: "reflux K = 4, CN stochastic, equilibrium", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: false, reflux: 4, block: 0..10 }, 106, 400_000);
+    check(
+        Case {
+            name: "reflux K = 4, CN stochastic, equilibrium",
+            continuum: C::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            gradient: false,
+            reflux: 4,
+            block: 0..10,
+        },
+        106,
+        400_000,
+    );
 }
 
 #[test]
 fn reflux_k4_crank_nicolson_deterministic_gradient() {
-    check(Case { name: "reflux K = 4, CN deterministic, gradient", continuum: C::Deterministic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 4, block: 0..10 }, 107, 400_000);
+    check(
+        Case {
+            name: "reflux K = 4, CN deterministic, gradient",
+            continuum: C::Deterministic,
+            scheme: Scheme::CrankNicolson,
+            gradient: true,
+            reflux: 4,
+            block: 0..10,
+        },
+        107,
+        400_000,
+    );
 }
 
 #[test]
 fn particle_block_in_the_middle() {
-    check(Case { name: "particles in cells 7..14, stochastic CN, gradient", continuum: C::Stochastic, scheme: Scheme::CrankNicolson, gradient: true, reflux: 0, block: 6..14 }, 108, 1_500_000);
-    check(Case { name: "particles in cells 7..14, deterministic explicit", continuum: C::Deterministic, scheme: Scheme::Explicit, gradient: false, reflux: 0, block: 6..14 }, 109, 1_500_000);
+    check(
+        Case {
+            name: "particles in cells 7..14, stochastic CN, gradient",
+            continuum: C::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            gradient: true,
+            reflux: 0,
+            block: 6..14,
+        },
+        108,
+        1_500_000,
+    );
+    check(
+        Case {
+            name: "particles in cells 7..14, deterministic explicit",
+            continuum: C::Deterministic,
+            scheme: Scheme::Explicit,
+            gradient: false,
+            reflux: 0,
+            block: 6..14,
+        },
+        109,
+        1_500_000,
+    );
 }
 
 /// Gaussian walkers have no exact hybrid theory. The article's linear stand-in for the
@@ -104,8 +208,16 @@ fn particle_block_in_the_middle() {
 /// both keep less than a quarter of `rho/dx`, and the particle region stays within 10 %.
 #[test]
 fn gaussian_deterministic_hybrid_follows_the_half_stochastic_stand_in() {
-    let sys = diffusion_system(P::GaussianWalkers, C::Deterministic, Scheme::Explicit, 0..10);
-    assert!(ar_theory::diffusion::diffusion(&sys).is_err(), "Gaussian hybrids have no exact theory");
+    let sys = diffusion_system(
+        P::GaussianWalkers,
+        C::Deterministic,
+        Scheme::Explicit,
+        0..10,
+    );
+    assert!(
+        ar_theory::diffusion::diffusion(&sys).is_err(),
+        "Gaussian hybrids have no exact theory"
+    );
     let mut stand_in = diffusion_system(P::None, C::Stochastic, Scheme::Explicit, 0..0);
     stand_in.layout.noisy_faces = Some(11);
     let th = ar_theory::diffusion::diffusion(&stand_in).unwrap();
@@ -122,14 +234,31 @@ fn gaussian_deterministic_hybrid_follows_the_half_stochastic_stand_in() {
         let v = t.cov(i, i) / rdx;
         let e = stats.batch_error(|b| b.cov(i, i)) / rdx;
         let s = th.cov[i * m + i] / rdx;
-        eprintln!("{:4}  {:.4} +- {:.4}  {:.4}  {:.3}  {:+.1}", i + 1, v, e, s, v / s, (v - s) / e);
+        eprintln!(
+            "{:4}  {:.4} +- {:.4}  {:.4}  {:.3}  {:+.1}",
+            i + 1,
+            v,
+            e,
+            s,
+            v / s,
+            (v - s) / e
+        );
         xs.push(v);
         ys.push(s);
         if i < 10 {
-            assert!((v / s - 1.0).abs() < 0.10, "particle cell {}: ratio {}", i + 1, v / s);
+            assert!(
+                (v / s - 1.0).abs() < 0.10,
+                "particle cell {}: ratio {}",
+                i + 1,
+                v / s
+            );
         }
         if i >= 15 {
-            assert!(v < 0.25 && s < 0.25, "cell {}: deficit deep in the deterministic region", i + 1);
+            assert!(
+                v < 0.25 && s < 0.25,
+                "cell {}: deficit deep in the deterministic region",
+                i + 1
+            );
         }
     }
     let mean = |a: &[f64]| a.iter().sum::<f64>() / a.len() as f64;

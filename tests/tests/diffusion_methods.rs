@@ -10,7 +10,12 @@ use ar_validation::*;
 
 const BATCHES: u64 = 64;
 
-fn run(sys: &ar_core::system::DiffusionSystem, seed: u64, steps: u64, every: u64) -> ar_core::stats::CovarianceStats {
+fn run(
+    sys: &ar_core::system::DiffusionSystem,
+    seed: u64,
+    steps: u64,
+    every: u64,
+) -> ar_core::stats::CovarianceStats {
     let seed = ar_validation::seed(seed);
     let mut sim = DiffusionRun::new(sys, seed, 0).expect("valid system");
     let mut rngs = Streams::new(seed, 0);
@@ -20,8 +25,15 @@ fn run(sys: &ar_core::system::DiffusionSystem, seed: u64, steps: u64, every: u64
 /// Pooled variance ratio `mean_i var_i / (rho/dx)` over cells, with its batch error.
 fn pooled_ratio(stats: &ar_core::stats::CovarianceStats, reference: f64) -> Check {
     let m = stats.dim();
-    let f = |b: &ar_core::stats::Moments| (0..m).map(|i| b.cov(i, i)).sum::<f64>() / m as f64 / reference;
-    Check { label: "pooled var / (rho/dx)".into(), value: f(&stats.total()), err: stats.batch_error(f), theory: 1.0 }
+    let f = |b: &ar_core::stats::Moments| {
+        (0..m).map(|i| b.cov(i, i)).sum::<f64>() / m as f64 / reference
+    };
+    Check {
+        label: "pooled var / (rho/dx)".into(),
+        value: f(&stats.total()),
+        err: stats.batch_error(f),
+        theory: 1.0,
+    }
 }
 
 fn explicit_equilibrium(lambda: f64, seed: u64, steps: u64) {
@@ -30,23 +42,46 @@ fn explicit_equilibrium(lambda: f64, seed: u64, steps: u64) {
     let th = ar_theory::diffusion::diffusion(&sys).expect("theory");
     let stats = run(&sys, seed, steps, 2);
     let checks = moment_checks(&stats, &th.mean, &th.cov, true);
-    assert_agrees(&format!("explicit stochastic PDE, lambda = {lambda}"), &checks, stats.batches().len());
+    assert_agrees(
+        &format!("explicit stochastic PDE, lambda = {lambda}"),
+        &checks,
+        stats.batches().len(),
+    );
     // The excess over rho/dx is resolved: the pooled ratio differs from 1 by far more than
     // its error, and matches the theory's pooled ratio.
     let rdx = 1000.0 / sys.grid.dx();
     let mut pooled = pooled_ratio(&stats, rdx);
     let m = stats.dim();
     pooled.theory = (0..m).map(|i| th.cov[i * m + i]).sum::<f64>() / m as f64 / rdx;
-    eprintln!("  pooled ratio {:.5} +- {:.5}, theory {:.5}", pooled.value, pooled.err, pooled.theory);
+    eprintln!(
+        "  pooled ratio {:.5} +- {:.5}, theory {:.5}",
+        pooled.value, pooled.err, pooled.theory
+    );
     let thr = threshold(ALPHA, 1, stats.batches().len());
-    assert!(pooled.z().abs() < thr, "pooled ratio disagrees with theory: z = {}", pooled.z());
+    assert!(
+        pooled.z().abs() < thr,
+        "pooled ratio disagrees with theory: z = {}",
+        pooled.z()
+    );
     let naive = (pooled.value - 1.0) / pooled.err;
-    assert!(naive > thr, "the excess over rho/dx is not resolved: z = {naive}");
+    assert!(
+        naive > thr,
+        "the excess over rho/dx is not resolved: z = {naive}"
+    );
     // Cell by cell, the naive reference rho/dx would fail the same test.
-    let naive_cov: Vec<f64> = (0..m * m).map(|k| if k / m == k % m { rdx } else { 0.0 }).collect();
+    let naive_cov: Vec<f64> = (0..m * m)
+        .map(|k| if k / m == k % m { rdx } else { 0.0 })
+        .collect();
     let naive_checks = moment_checks(&stats, &th.mean, &naive_cov, true);
-    let (worst, thr) = report("  same run against rho/dx (must fail)", &naive_checks, stats.batches().len());
-    assert!(worst > thr, "rho/dx was not rejected: max |z| {worst} <= {thr}");
+    let (worst, thr) = report(
+        "  same run against rho/dx (must fail)",
+        &naive_checks,
+        stats.batches().len(),
+    );
+    assert!(
+        worst > thr,
+        "rho/dx was not rejected: max |z| {worst} <= {thr}"
+    );
 }
 
 #[test]
@@ -68,11 +103,18 @@ fn crank_nicolson_pde_is_poisson_and_uncorrelated() {
         let rdx = 1000.0 / sys.grid.dx();
         let m = sys.grid.cells;
         for i in 0..m {
-            assert!((th.cov[i * m + i] / rdx - 1.0).abs() < 1e-9, "theory CN variance");
+            assert!(
+                (th.cov[i * m + i] / rdx - 1.0).abs() < 1e-9,
+                "theory CN variance"
+            );
         }
         let stats = run(&sys, seed, 2_000_000, 2);
         let checks = moment_checks(&stats, &th.mean, &th.cov, true);
-        assert_agrees(&format!("Crank-Nicolson stochastic PDE, lambda = {lambda}"), &checks, stats.batches().len());
+        assert_agrees(
+            &format!("Crank-Nicolson stochastic PDE, lambda = {lambda}"),
+            &checks,
+            stats.batches().len(),
+        );
     }
 }
 
@@ -88,7 +130,11 @@ fn walkers(kind: P, left: f64, right: f64, seed: u64, steps: u64) {
         assert!((th.cov[i * m + i] - th.mean[i] / sys.grid.dx()).abs() < 1e-6 * th.cov[i * m + i]);
     }
     let checks = moment_checks(&stats, &th.mean, &th.cov, true);
-    assert_agrees(&format!("{kind:?}, rho = {left} .. {right}"), &checks, stats.batches().len());
+    assert_agrees(
+        &format!("{kind:?}, rho = {left} .. {right}"),
+        &checks,
+        stats.batches().len(),
+    );
 }
 
 #[test]
@@ -119,7 +165,10 @@ fn deterministic_pde_converges_to_the_linear_profile_with_no_variance() {
         sys.left_density = 200.0;
         sys.right_density = 1200.0;
         let th = ar_theory::diffusion::diffusion(&sys).expect("theory");
-        assert!(th.cov.iter().all(|c| c.abs() < 1e-9), "deterministic theory has no covariance");
+        assert!(
+            th.cov.iter().all(|c| c.abs() < 1e-9),
+            "deterministic theory has no covariance"
+        );
         let params = ar_spde::DiffusionParams {
             cells: 20,
             dx: sys.grid.dx(),
@@ -131,7 +180,11 @@ fn deterministic_pde_converges_to_the_linear_profile_with_no_variance() {
         let mut d = ar_spde::Diffusion::new(params, &[0.0; 20]).expect("params");
         let mut rng = ar_core::seed::stream(1, 0, ar_core::seed::Component::Other(0));
         for _ in 0..100_000 {
-            d.step(ar_core::Edge::Density(200.0), ar_core::Edge::Density(1200.0), &mut rng);
+            d.step(
+                ar_core::Edge::Density(200.0),
+                ar_core::Edge::Density(1200.0),
+                &mut rng,
+            );
         }
         for (x, y) in d.densities().iter().zip(sys.linear_profile()) {
             assert!((x - y).abs() < 1e-8 * y, "{scheme:?}: {x} vs {y}");

@@ -25,7 +25,11 @@ impl Rng {
     /// A random matrix scaled to `||A||_F = radius` (so the spectral radius is below it).
     fn stable(&mut self, n: usize, radius: f64, symmetric: bool) -> Mat<f64> {
         let g = self.mat(n);
-        let g = if symmetric { Mat::from_fn(n, n, |i, j| g[(i, j)] + g[(j, i)]) } else { g };
+        let g = if symmetric {
+            Mat::from_fn(n, n, |i, j| g[(i, j)] + g[(j, i)])
+        } else {
+            g
+        };
         let f = radius / g.norm_l2();
         Mat::from_fn(n, n, |i, j| f * g[(i, j)])
     }
@@ -55,10 +59,17 @@ fn discrete_paths_match_the_kronecker_oracle() {
         let s = rng.spd(n);
         let sym = rng.stable(n, 0.97, true);
         let oracle = lyapunov::discrete_kronecker(sym.as_ref(), s.as_ref()).unwrap();
-        for sol in [lyapunov::discrete_symmetric(sym.as_ref(), s.as_ref()), lyapunov::discrete(sym.as_ref(), s.as_ref())] {
+        for sol in [
+            lyapunov::discrete_symmetric(sym.as_ref(), s.as_ref()),
+            lyapunov::discrete(sym.as_ref(), s.as_ref()),
+        ] {
             let sol = sol.unwrap();
             assert_eq!(sol.solver, "symmetric-eigen");
-            assert!(rel(&sol, &oracle) < 1e-10, "symmetric n = {n}: {}", rel(&sol, &oracle));
+            assert!(
+                rel(&sol, &oracle) < 1e-10,
+                "symmetric n = {n}: {}",
+                rel(&sol, &oracle)
+            );
         }
         let gen = rng.stable(n, 0.97, false);
         let oracle = lyapunov::discrete_kronecker(gen.as_ref(), s.as_ref()).unwrap();
@@ -67,7 +78,12 @@ fn discrete_paths_match_the_kronecker_oracle() {
             lyapunov::discrete(gen.as_ref(), s.as_ref()).unwrap(),
             lyapunov::discrete_doubling(gen.as_ref(), s.as_ref()).unwrap(),
         ] {
-            assert!(rel(&sol, &oracle) < 1e-10, "general n = {n} ({}): {}", sol.solver, rel(&sol, &oracle));
+            assert!(
+                rel(&sol, &oracle) < 1e-10,
+                "general n = {n} ({}): {}",
+                sol.solver,
+                rel(&sol, &oracle)
+            );
             assert!(sol.residual < 1e-12);
         }
         // The general path also solves symmetric problems.
@@ -86,7 +102,11 @@ fn continuous_paths_match_the_kronecker_oracle() {
         let oracle = lyapunov::continuous_kronecker(sym.as_ref(), b.as_ref()).unwrap();
         let sol = lyapunov::continuous(sym.as_ref(), b.as_ref()).unwrap();
         assert_eq!(sol.solver, "symmetric-eigen");
-        assert!(rel(&sol, &oracle) < 1e-10, "symmetric n = {n}: {}", rel(&sol, &oracle));
+        assert!(
+            rel(&sol, &oracle) < 1e-10,
+            "symmetric n = {n}: {}",
+            rel(&sol, &oracle)
+        );
         let gen = shifted(&rng.stable(n, 1.0, false), -1.05);
         let oracle = lyapunov::continuous_kronecker(gen.as_ref(), b.as_ref()).unwrap();
         for sol in [
@@ -94,7 +114,12 @@ fn continuous_paths_match_the_kronecker_oracle() {
             lyapunov::continuous(gen.as_ref(), b.as_ref()).unwrap(),
             lyapunov::continuous_cayley_doubling(gen.as_ref(), b.as_ref()).unwrap(),
         ] {
-            assert!(rel(&sol, &oracle) < 1e-10, "general n = {n} ({}): {}", sol.solver, rel(&sol, &oracle));
+            assert!(
+                rel(&sol, &oracle) < 1e-10,
+                "general n = {n} ({}): {}",
+                sol.solver,
+                rel(&sol, &oracle)
+            );
         }
     }
 }
@@ -112,12 +137,20 @@ fn defective_matrices_fall_back_to_doubling() {
     let s = Rng(3).spd(n);
     let oracle = lyapunov::discrete_kronecker(a.as_ref(), s.as_ref()).unwrap();
     let sol = lyapunov::discrete(a.as_ref(), s.as_ref()).unwrap();
-    eprintln!("defective n = {n}: solver {}, residual {:e}, error {:e}", sol.solver, sol.residual, rel(&sol, &oracle));
+    eprintln!(
+        "defective n = {n}: solver {}, residual {:e}, error {:e}",
+        sol.solver,
+        sol.residual,
+        rel(&sol, &oracle)
+    );
     assert!(rel(&sol, &oracle) < 1e-10);
     let ac = shifted(&a, -1.0);
     let oracle = lyapunov::continuous_kronecker(ac.as_ref(), s.as_ref()).unwrap();
     let sol = lyapunov::continuous(ac.as_ref(), s.as_ref()).unwrap();
-    eprintln!("defective continuous: solver {}, residual {:e}", sol.solver, sol.residual);
+    eprintln!(
+        "defective continuous: solver {}, residual {:e}",
+        sol.solver, sol.residual
+    );
     assert!(rel(&sol, &oracle) < 1e-10);
 }
 
@@ -126,13 +159,25 @@ fn unstable_systems_are_errors() {
     let n = 6;
     let a = Mat::from_fn(n, n, |i, j| if i == j { 1.01 } else { 0.0 });
     let s = Mat::<f64>::identity(n, n);
-    assert!(matches!(lyapunov::discrete(a.as_ref(), s.as_ref()), Err(TheoryError::Unstable { .. })));
+    assert!(matches!(
+        lyapunov::discrete(a.as_ref(), s.as_ref()),
+        Err(TheoryError::Unstable { .. })
+    ));
     let mut g = Rng(4).stable(n, 1.0, false);
     g[(0, 0)] += 2.0; // some eigenvalue now beyond the unit circle
-    assert!(matches!(lyapunov::discrete_general(g.as_ref(), s.as_ref()), Err(TheoryError::Unstable { .. })));
-    assert!(matches!(lyapunov::continuous(a.as_ref(), s.as_ref()), Err(TheoryError::UnstableContinuous { .. })));
+    assert!(matches!(
+        lyapunov::discrete_general(g.as_ref(), s.as_ref()),
+        Err(TheoryError::Unstable { .. })
+    ));
+    assert!(matches!(
+        lyapunov::continuous(a.as_ref(), s.as_ref()),
+        Err(TheoryError::UnstableContinuous { .. })
+    ));
     let nan = Mat::from_fn(n, n, |_, _| f64::NAN);
-    assert!(matches!(lyapunov::discrete(nan.as_ref(), s.as_ref()), Err(TheoryError::NonFinite { .. })));
+    assert!(matches!(
+        lyapunov::discrete(nan.as_ref(), s.as_ref()),
+        Err(TheoryError::NonFinite { .. })
+    ));
 }
 
 #[test]
@@ -144,22 +189,48 @@ fn residuals_at_n_500() {
     let gen = rng.stable(n, 0.99, false);
     let t = std::time::Instant::now();
     let cases: Vec<(&str, Result<Lyapunov, TheoryError>)> = vec![
-        ("discrete symmetric", lyapunov::discrete(sym.as_ref(), s.as_ref())),
-        ("discrete general", lyapunov::discrete(gen.as_ref(), s.as_ref())),
-        ("continuous symmetric", lyapunov::continuous(shifted(&sym, -1.0).as_ref(), s.as_ref())),
-        ("continuous general", lyapunov::continuous(shifted(&gen, -1.0).as_ref(), s.as_ref())),
+        (
+            "discrete symmetric",
+            lyapunov::discrete(sym.as_ref(), s.as_ref()),
+        ),
+        (
+            "discrete general",
+            lyapunov::discrete(gen.as_ref(), s.as_ref()),
+        ),
+        (
+            "continuous symmetric",
+            lyapunov::continuous(shifted(&sym, -1.0).as_ref(), s.as_ref()),
+        ),
+        (
+            "continuous general",
+            lyapunov::continuous(shifted(&gen, -1.0).as_ref(), s.as_ref()),
+        ),
     ];
     for (name, sol) in cases {
         let sol = sol.unwrap();
         // Recompute the residual independently of the solver.
         let r = if name.starts_with("discrete") {
-            let a = if name.ends_with("symmetric") { &sym } else { &gen };
+            let a = if name.ends_with("symmetric") {
+                &sym
+            } else {
+                &gen
+            };
             lyapunov::discrete_residual(a.as_ref(), s.as_ref(), sol.c.as_ref())
         } else {
-            let a = shifted(if name.ends_with("symmetric") { &sym } else { &gen }, -1.0);
+            let a = shifted(
+                if name.ends_with("symmetric") {
+                    &sym
+                } else {
+                    &gen
+                },
+                -1.0,
+            );
             lyapunov::continuous_residual(a.as_ref(), s.as_ref(), sol.c.as_ref())
         };
-        eprintln!("n = {n} {name}: solver {}, residual {:e} (recomputed {:e})", sol.solver, sol.residual, r);
+        eprintln!(
+            "n = {n} {name}: solver {}, residual {:e} (recomputed {:e})",
+            sol.solver, sol.residual, r
+        );
         assert!(r < 1e-10 && (r - sol.residual).abs() <= 1e-3 * r + 1e-18);
     }
     eprintln!("n = {n}: four solves in {:?}", t.elapsed());
@@ -220,9 +291,33 @@ fn tmp_timing2() {
     };
     let t = Instant::now();
     let th = ar_theory::diffusion::diffusion(&sys).unwrap();
-    eprintln!("build+solve {:?} residual {:e} {}", t.elapsed(), th.residual, th.solver);
+    eprintln!(
+        "build+solve {:?} residual {:e} {}",
+        t.elapsed(),
+        th.residual,
+        th.solver
+    );
     let st = th.step.unwrap();
     let t = Instant::now();
     let _ = st.a.eigen().unwrap();
     eprintln!("eigen of hybrid {:?}", t.elapsed());
+}
+
+#[test]
+#[ignore]
+fn tmp_timing3() {
+    let n = 1000;
+    let lam = 0.025;
+    let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
+        0 => 1.0 - 2.0 * lam,
+        1 => lam,
+        _ => 0.0,
+    });
+    let s = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 });
+    let t = std::time::Instant::now();
+    let r = lyapunov::discrete_general(a.as_ref(), s.as_ref()).unwrap();
+    eprintln!("general {:?} {:e}", t.elapsed(), r.residual);
+    let t = std::time::Instant::now();
+    let r = lyapunov::discrete_symmetric(a.as_ref(), s.as_ref()).unwrap();
+    eprintln!("symmetric {:?} {:e}", t.elapsed(), r.residual);
 }

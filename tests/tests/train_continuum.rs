@@ -20,7 +20,10 @@ use ar_theory::train::{discrete_continuum, layout_faces, linear_noise};
 use support::*;
 
 fn seed() -> u64 {
-    std::env::var("TRAIN_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1)
+    std::env::var("TRAIN_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
 }
 
 const M: usize = 10;
@@ -52,8 +55,13 @@ fn stochastic_continuum_matches_its_discrete_theory() {
             (v - c.cov_n[(i, i)]).abs() / e
         })
         .fold(0.0, f64::max);
-    println!("continuous-time theory vs the explicit continuum: worst {worst:.1} sigma on <dn_i^2>");
-    assert!(worst > 2.0 * Z, "the discrete-time effect should be resolved");
+    println!(
+        "continuous-time theory vs the explicit continuum: worst {worst:.1} sigma on <dn_i^2>"
+    );
+    assert!(
+        worst > 2.0 * Z,
+        "the discrete-time effect should be resolved"
+    );
 }
 
 #[test]

@@ -4,8 +4,10 @@
 //!
 //! - The stochastic hybrid (particles-first, and reflux with `K = 2`) is held against the
 //!   linear-noise theory of the particle system. Its explicit continuum differs from
-//!   continuous time by `O(lambda)`, `lambda = dt_c/(2 tau)`: `dt = 0.0125` keeps that
-//!   below 1 % (0.6 %, 1.25 % with `K = 2`), under the ~1.2 % batch-means errors here.
+//!   continuous time by `O(lambda)`, `lambda = dt_c/(2 tau)` (passenger variances
+//!   `~(1 + lambda)`): the continuum step `dt_c = 0.0125` keeps that at 0.6 %, under the
+//!   ~1.2 % batch-means errors here (with `dt_c = 0.025` the 1.25 % excess was resolved at
+//!   ~5 sigma near the platform: the reflux run uses particle steps of `dt_c / 2`).
 //! - The deterministic hybrid is held against its linear stand-in: the half-stochastic
 //!   explicit continuum with noise on faces `0..=5` (the particle block's faces), in
 //!   discrete time. The ratio of its velocity-correlation amplitude `sum_ij <dv_i dv_j>`
@@ -20,11 +22,16 @@ mod support;
 
 use ar_core::system::{ContinuumKind, Coupling};
 use ar_coupling::Simulation;
-use ar_theory::train::{discrete_continuum, half_noise_faces, linear_noise, theory, TrainTheoryKind};
+use ar_theory::train::{
+    discrete_continuum, half_noise_faces, linear_noise, theory, TrainTheoryKind,
+};
 use support::*;
 
 fn seed() -> u64 {
-    std::env::var("TRAIN_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1)
+    std::env::var("TRAIN_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
 }
 
 const M: usize = 10;
@@ -37,10 +44,20 @@ fn base() -> ar_core::system::TrainSystem {
     system(M, (200.0, -1.0), (600.0, 1.0), DT)
 }
 
-fn check_all(sys: &ar_core::system::TrainSystem, t: &ar_theory::train::TrainMoments, samples: u64, every: u64, what: &str) -> Measured {
+fn check_all(
+    sys: &ar_core::system::TrainSystem,
+    t: &ar_theory::train::TrainMoments,
+    samples: u64,
+    every: u64,
+    what: &str,
+) -> Measured {
     // Burn-in of 200 tau whatever the continuum step.
     let m = measure(sys, seed(), BURN * every / EVERY, samples, every);
-    assert_eq!((m.empty, m.negative), (0, 0), "{what}: empty samples / negative events");
+    assert_eq!(
+        (m.empty, m.negative),
+        (0, 0),
+        "{what}: empty samples / negative events"
+    );
     print_row(&m, t, 2, what);
     check_means(&m, t, what);
     check_cov(&m, t, false, what);
@@ -63,9 +80,11 @@ fn stochastic_hybrid_with_reflux_matches_the_particle_theory() {
     let mut sys = hybrid(base(), 0..I, ContinuumKind::Stochastic);
     sys.layout.coupling = Coupling::Reflux;
     sys.layout.substeps = 2;
+    // Particle step dt/2, so that the continuum step 2 (dt/2) keeps lambda_c = 0.00625.
+    sys.dt = DT / 2.0;
     let t = linear_noise(&sys).unwrap();
-    // Steps count continuum steps of 2 dt: 40 per tau.
-    check_all(&sys, &t, 150_000, EVERY / 2, "stochastic reflux hybrid (K = 2)");
+    // Steps count continuum steps of dt: 80 per tau.
+    check_all(&sys, &t, 120_000, EVERY, "stochastic reflux hybrid (K = 2)");
 }
 
 #[test]
@@ -76,10 +95,16 @@ fn deterministic_hybrid_matches_its_half_noise_stand_in() {
     let t = theory(&sys).unwrap();
     assert_eq!(t.kind, TrainTheoryKind::DiscreteContinuum);
     let same = discrete_continuum(&sys, &faces).unwrap();
-    assert!((theory_amplitude(&t) - theory_amplitude(&same)).abs() < 1e-12 * theory_amplitude(&t).abs());
+    assert!(
+        (theory_amplitude(&t) - theory_amplitude(&same)).abs() < 1e-12 * theory_amplitude(&t).abs()
+    );
     let m = check_all(&sys, &t, 200_000, EVERY, "deterministic hybrid");
     let full = linear_noise(&sys).unwrap();
-    let (a_m, a_half, a_full) = (velocity_amplitude(&m), theory_amplitude(&t), theory_amplitude(&full));
+    let (a_m, a_half, a_full) = (
+        velocity_amplitude(&m),
+        theory_amplitude(&t),
+        theory_amplitude(&full),
+    );
     println!(
         "velocity-correlation amplitude sum_ij <dv_i dv_j>: deterministic hybrid {a_m:.4e}, \
          half-noise theory {a_half:.4e}, full theory {a_full:.4e}; ratio hybrid/full = {:.3}, \
@@ -96,5 +121,9 @@ fn deterministic_hybrid_matches_its_half_noise_stand_in() {
             below += 1;
         }
     }
-    assert_eq!(below, M - I, "every continuum-side velocity variance is below the full theory");
+    assert_eq!(
+        below,
+        M - I,
+        "every continuum-side velocity variance is below the full theory"
+    );
 }

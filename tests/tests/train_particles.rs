@@ -17,7 +17,10 @@ use ar_theory::train::{linear_noise, uniform_velocity_covariance};
 use support::*;
 
 fn seed() -> u64 {
-    std::env::var("TRAIN_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1)
+    std::env::var("TRAIN_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
 }
 
 const M: usize = 10;
@@ -46,12 +49,19 @@ fn velocity_gradient_gives_the_tent() {
     let mut w = Worst::default();
     for i in 0..M {
         for j in i..M {
-            w.add(format!("closed form ({i},{j})"), m.cov(M + i, M + j), exact[(i, j)]);
+            w.add(
+                format!("closed form ({i},{j})"),
+                m.cov(M + i, M + j),
+                exact[(i, j)],
+            );
         }
     }
     w.check("velocity gradient vs closed form");
     let (c, e) = m.cov(M, 2 * M - 1);
-    assert!(c > 10.0 * e, "the end-to-end correlation {c} +- {e} is not resolved");
+    assert!(
+        c > 10.0 * e,
+        "the end-to-end correlation {c} +- {e} is not resolved"
+    );
 }
 
 #[test]
@@ -69,7 +79,10 @@ fn equal_velocities_have_no_velocity_fluctuations() {
         let (mv, _) = m.mean(M + i);
         assert!((mv - v0).abs() < 1e-12);
         for j in 0..M {
-            assert!(m.cov(M + i, M + j).0.abs() < 1e-20, "velocity covariance ({i},{j})");
+            assert!(
+                m.cov(M + i, M + j).0.abs() < 1e-20,
+                "velocity covariance ({i},{j})"
+            );
             assert!(t.cov_v[(i, j)].abs() < 1e-12);
         }
     }
@@ -99,7 +112,10 @@ fn both_gradients_give_asymmetric_correlations() {
     let (cb, eb) = m.cov(b, b);
     let (d, e) = (ca - cb, (ea * ea + eb * eb).sqrt());
     let dt = t.cov_v[(1, 1)] - t.cov_v[(M - 2, M - 2)];
-    println!("asymmetry <dv_1^2> - <dv_{}^2>: measured {d:.4e} +- {e:.2e}, theory {dt:.4e}", M - 2);
+    println!(
+        "asymmetry <dv_1^2> - <dv_{}^2>: measured {d:.4e} +- {e:.2e}, theory {dt:.4e}",
+        M - 2
+    );
     assert!(dt > 10.0 * e, "the theory's asymmetry should be resolved");
     assert!((d - dt).abs() < Z * e);
 }

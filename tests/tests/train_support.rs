@@ -9,7 +9,9 @@
 #![allow(dead_code)]
 
 use ar_core::stats::CovarianceStats;
-use ar_core::system::{ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem};
+use ar_core::system::{
+    ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem,
+};
 use ar_core::Fill;
 use ar_coupling::train::TrainRun;
 use ar_coupling::{Simulation, Streams};
@@ -26,8 +28,14 @@ pub fn system(m: usize, left: (f64, f64), right: (f64, f64), dt: f64) -> TrainSy
     TrainSystem {
         trains: m,
         tau: 1.0,
-        left: Platform { passengers: left.0, velocity: left.1 },
-        right: Platform { passengers: right.0, velocity: right.1 },
+        left: Platform {
+            passengers: left.0,
+            velocity: left.1,
+        },
+        right: Platform {
+            passengers: right.0,
+            velocity: right.1,
+        },
         dt,
         layout: Layout {
             particle: ParticleKind::Trains,
@@ -88,7 +96,13 @@ impl Measured {
 
 /// Run `sys` (seed, replica 0): `burn_in` steps, then `samples` samples every
 /// `sample_every` steps.
-pub fn measure(sys: &TrainSystem, seed: u64, burn_in: u64, samples: u64, sample_every: u64) -> Measured {
+pub fn measure(
+    sys: &TrainSystem,
+    seed: u64,
+    burn_in: u64,
+    samples: u64,
+    sample_every: u64,
+) -> Measured {
     let mut run = TrainRun::new(sys, seed, 0).expect("valid system");
     let mut rngs = Streams::new(seed, 0);
     for _ in 0..burn_in {
@@ -107,10 +121,22 @@ pub fn measure(sys: &TrainSystem, seed: u64, burn_in: u64, samples: u64, sample_
     }
     stats.finish();
     let b = run.balance();
-    assert!(b.discrepancy().abs() <= 1e-9 * (1.0 + b.current), "mass books: {b:?}");
+    assert!(
+        b.discrepancy().abs() <= 1e-9 * (1.0 + b.current),
+        "mass books: {b:?}"
+    );
     let q = run.momentum_balance();
-    assert!(q.discrepancy().abs() <= 1e-8 * (1.0 + q.boundary_in + q.boundary_out), "momentum books: {q:?}");
-    Measured { stats, m: d / 2, empty: run.empty_samples(), negative: run.negative_events(), run }
+    assert!(
+        q.discrepancy().abs() <= 1e-8 * (1.0 + q.boundary_in + q.boundary_out),
+        "momentum books: {q:?}"
+    );
+    Measured {
+        stats,
+        m: d / 2,
+        empty: run.empty_samples(),
+        negative: run.negative_events(),
+        run,
+    }
 }
 
 /// Worst `|measured - theory| / err` over a set of entries, with a printed table line.
@@ -128,17 +154,31 @@ impl Worst {
     /// Record one comparison.
     pub fn add(&mut self, label: String, measured: (f64, f64), theory: f64) {
         let z = (measured.0 - theory).abs() / measured.1;
-        assert!(measured.1.is_finite() && measured.1 > 0.0, "{label}: no error estimate");
+        assert!(
+            measured.1.is_finite() && measured.1 > 0.0,
+            "{label}: no error estimate"
+        );
         self.count += 1;
         if z > self.z {
             self.z = z;
-            self.at = format!("{label}: measured {:.6e} +- {:.2e}, theory {:.6e}", measured.0, measured.1, theory);
+            self.at = format!(
+                "{label}: measured {:.6e} +- {:.2e}, theory {:.6e}",
+                measured.0, measured.1, theory
+            );
         }
     }
     /// Assert the worst is within `Z`.
     pub fn check(&self, what: &str) {
-        println!("{what}: {} entries, worst {:.2} sigma at {}", self.count, self.z, self.at);
-        assert!(self.z <= Z, "{what}: {:.2} sigma > {Z} at {}", self.z, self.at);
+        println!(
+            "{what}: {} entries, worst {:.2} sigma at {}",
+            self.count, self.z, self.at
+        );
+        assert!(
+            self.z <= Z,
+            "{what}: {:.2} sigma > {Z} at {}",
+            self.z,
+            self.at
+        );
     }
 }
 
@@ -163,7 +203,10 @@ pub fn check_cov(m: &Measured, t: &TrainMoments, velocity: bool, what: &str) {
             w.add(format!("cov({i},{j})"), m.cov(off + i, off + j), c[(i, j)]);
         }
     }
-    w.check(&format!("{what} {}", if velocity { "<dv dv>" } else { "<dn dn>" }));
+    w.check(&format!(
+        "{what} {}",
+        if velocity { "<dv dv>" } else { "<dn dn>" }
+    ));
 }
 
 /// `sum_ij <dv_i dv_j>` measured: the correlation amplitude.
@@ -180,7 +223,10 @@ pub fn velocity_amplitude(m: &Measured) -> f64 {
 /// `sum_ij C_ij` of a theory's velocity covariance.
 pub fn theory_amplitude(t: &TrainMoments) -> f64 {
     let c = &t.cov_v;
-    (0..c.nrows()).flat_map(|i| (0..c.ncols()).map(move |j| (i, j))).map(|(i, j)| c[(i, j)]).sum()
+    (0..c.nrows())
+        .flat_map(|i| (0..c.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| c[(i, j)])
+        .sum()
 }
 
 /// Print row `j` of the measured and theoretical `<dv_i dv_j>`.

@@ -92,7 +92,14 @@ pub struct Shard {
 /// A [`ConfigError`] for invalid input (exit code 2), anything else for run-time failures.
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Run { config, out, seed, steps, replicas, threads } => {
+        Command::Run {
+            config,
+            out,
+            seed,
+            steps,
+            replicas,
+            threads,
+        } => {
             let (cfg, sys) = load(&config)?;
             let range = match replicas {
                 Some(r) => parse_replicas(&r)?,
@@ -146,10 +153,16 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Theory { config, out } => {
             let (cfg, sys) = load(&config)?;
-            let th = theory::exact(&sys, &cfg.measure.lags).map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
+            let th = theory::exact(&sys, &cfg.measure.lags)
+                .map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
             let dir = out.unwrap_or_else(|| default_out(&config, "-theory"));
             theory_files(&cfg, &sys, &th)?.write(&dir)?;
-            println!("theory written to {} (solver {}, relative residual {:.2e})", dir.display(), th.solver, th.residual);
+            println!(
+                "theory written to {} (solver {}, relative residual {:.2e})",
+                dir.display(),
+                th.solver,
+                th.residual
+            );
             Ok(())
         }
         Command::Check { config } => {
@@ -169,8 +182,10 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
     let mut shards = Vec::new();
     for d in dirs {
         let p = d.join("shard.json");
-        let text = std::fs::read_to_string(&p).map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
-        let s: Shard = serde_json::from_str(&text).map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", p.display())))?;
+        let text = std::fs::read_to_string(&p)
+            .map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
+        let s: Shard = serde_json::from_str(&text)
+            .map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", p.display())))?;
         shards.push((d.clone(), s));
     }
     shards.sort_by_key(|(_, s)| s.replicas[0]);
@@ -190,11 +205,19 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
         if b[0] < a[1] {
             return Err(ConfigError(format!(
                 "shards {} and {} have overlapping replica ranges {}..{} and {}..{}",
-                w[0].0.display(), w[1].0.display(), a[0], a[1], b[0], b[1]
+                w[0].0.display(),
+                w[1].0.display(),
+                a[0],
+                a[1],
+                b[0],
+                b[1]
             )));
         }
         if b[0] > a[1] {
-            return Err(ConfigError(format!("replicas {}..{} are missing between the shards", a[1], b[0])));
+            return Err(ConfigError(format!(
+                "replicas {}..{} are missing between the shards",
+                a[1], b[0]
+            )));
         }
     }
     let sys = first.config.resolve()?;
@@ -231,7 +254,9 @@ pub fn load(path: &Path) -> Result<(Config, System), ConfigError> {
 pub fn parse_replicas(s: &str) -> Result<Range<u64>, ConfigError> {
     let err = || ConfigError(format!("--replicas {s}: expected N or A..B with A < B"));
     let r = match s.split_once("..") {
-        Some((a, b)) => a.trim().parse().map_err(|_| err())?..b.trim().parse().map_err(|_| err())?,
+        Some((a, b)) => {
+            a.trim().parse().map_err(|_| err())?..b.trim().parse().map_err(|_| err())?
+        }
         None => 0..s.trim().parse().map_err(|_| err())?,
     };
     if r.start >= r.end {
@@ -247,16 +272,31 @@ pub fn check_text(sys: &System) -> String {
     let region = if l.particle_cells.is_empty() {
         "none".to_string()
     } else {
-        format!("cells {}..={} (1-based)", l.particle_cells.start + 1, l.particle_cells.end)
+        format!(
+            "cells {}..={} (1-based)",
+            l.particle_cells.start + 1,
+            l.particle_cells.end
+        )
     };
     match sys {
         System::Diffusion(d) => {
             let dt_max = d.grid.dt_max(d.diffusion);
-            s += &format!("model      diffusion, {} cells, length {}\n", d.grid.cells, d.grid.length);
+            s += &format!(
+                "model      diffusion, {} cells, length {}\n",
+                d.grid.cells, d.grid.length
+            );
             s += &format!("dx         {}\n", d.grid.dx());
-            s += &format!("dt         {} (particle step); continuum step {}\n", d.dt, d.continuum_dt());
+            s += &format!(
+                "dt         {} (particle step); continuum step {}\n",
+                d.dt,
+                d.continuum_dt()
+            );
             s += &format!("dt_max     {dt_max} (explicit stability, lambda = 1/2)\n");
-            s += &format!("lambda     {} (continuum {})\n", d.lambda(), d.grid.lambda(d.diffusion, d.continuum_dt()));
+            s += &format!(
+                "lambda     {} (continuum {})\n",
+                d.lambda(),
+                d.grid.lambda(d.diffusion, d.continuum_dt())
+            );
             s += &format!(
                 "expected   {} walkers per cell at the left reservoir, {} at the right\n",
                 d.left_density * d.grid.dx(),
@@ -265,9 +305,16 @@ pub fn check_text(sys: &System) -> String {
         }
         System::Train(t) => {
             s += &format!("model      train, {} trains (dx = 1)\n", t.trains);
-            s += &format!("dt         {} (particle step); continuum step {}\n", t.dt, t.continuum_dt());
+            s += &format!(
+                "dt         {} (particle step); continuum step {}\n",
+                t.dt,
+                t.continuum_dt()
+            );
             s += &format!("dt_max     {} (= tau)\n", t.dt_max());
-            s += &format!("lambda     {} (D dt/dx^2 with D = 1/(2 tau))\n", t.dt * t.rate());
+            s += &format!(
+                "lambda     {} (D dt/dx^2 with D = 1/(2 tau))\n",
+                t.dt * t.rate()
+            );
             s += &format!(
                 "platforms  {} passengers at v = {} | {} passengers at v = {}\n",
                 t.left.passengers, t.left.velocity, t.right.passengers, t.right.velocity
@@ -278,16 +325,33 @@ pub fn check_text(sys: &System) -> String {
             );
         }
     }
-    s += &format!("methods    particle {:?}, continuum {:?}, scheme {:?}\n", l.particle, l.continuum, l.scheme);
+    s += &format!(
+        "methods    particle {:?}, continuum {:?}, scheme {:?}\n",
+        l.particle, l.continuum, l.scheme
+    );
     s += &format!("particles  {region}\n");
-    s += &format!("coupling   {:?}, substeps {}, handshake {}, reservoir {}\n", l.coupling, l.substeps, l.handshake.name(), l.reservoir.name());
+    s += &format!(
+        "coupling   {:?}, substeps {}, handshake {}, reservoir {}\n",
+        l.coupling,
+        l.substeps,
+        l.handshake.name(),
+        l.reservoir.name()
+    );
     s += "config ok\n";
     s
 }
 
 fn regions(sys: &System) -> Vec<&'static str> {
     let r = &sys.layout().particle_cells;
-    (0..sys.cells()).map(|i| if r.contains(&i) { "particle" } else { "continuum" }).collect()
+    (0..sys.cells())
+        .map(|i| {
+            if r.contains(&i) {
+                "particle"
+            } else {
+                "continuum"
+            }
+        })
+        .collect()
 }
 
 fn centres(sys: &System) -> Vec<f64> {
@@ -361,39 +425,44 @@ fn cov_of(stats: &ar_core::stats::CovarianceStats) -> Vec<f64> {
     stats.total().covariance()
 }
 
-fn lag_block(stats: &ar_core::stats::CovarianceStats, m: usize) -> Vec<f64> {
-    // Stacked [x(t), x(t-k)]: the block (i, m + j) is <dx_i(t) dx_j(t-k)>.
-    let t = stats.total();
-    let mut c = vec![0.0; m * m];
-    for i in 0..m {
-        for j in 0..m {
-            c[i * m + j] = t.cov(i, m + j);
-        }
-    }
-    c
-}
-
-fn run_files(cfg: &Config, sys: &System, opt: &RunOptions, res: &RunResult, th: &Result<Theory, String>) -> anyhow::Result<Files> {
+fn run_files(
+    cfg: &Config,
+    sys: &System,
+    opt: &RunOptions,
+    res: &RunResult,
+    th: &Result<Theory, String>,
+) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
     let reg = regions(sys);
     let mut f = Files::default();
     let t = th.as_ref().ok();
-    let drows = rows_from_stats(&res.density, t.map(|t| (&t.density_mean[..], &t.density_cov[..])));
+    let drows = rows_from_stats(
+        &res.density,
+        t.map(|t| (&t.density_mean[..], &t.density_cov[..])),
+    );
     f.text("density.csv", profile_csv(&x, &reg, &drows, true));
     f.matrix("density_cov", m, &cov_of(&res.density))?;
     let mut agreement = json!({ "density": { "max_abs_z_mean": max_z(&drows).0, "max_abs_z_var": max_z(&drows).1 } });
     if let Some(v) = &res.velocity {
-        let vt = t.and_then(|t| Some((&t.velocity_mean.as_ref()?[..], &t.velocity_cov.as_ref()?[..])));
+        let vt = t.and_then(|t| {
+            Some((
+                &t.velocity_mean.as_ref()?[..],
+                &t.velocity_cov.as_ref()?[..],
+            ))
+        });
         let vrows = rows_from_stats(v, vt);
         f.text("velocity.csv", profile_csv(&x, &reg, &vrows, true));
         f.matrix("velocity_cov", m, &cov_of(v))?;
-        agreement["velocity"] = json!({ "max_abs_z_mean": max_z(&vrows).0, "max_abs_z_var": max_z(&vrows).1 });
+        agreement["velocity"] =
+            json!({ "max_abs_z_mean": max_z(&vrows).0, "max_abs_z_var": max_z(&vrows).1 });
     }
-    for (k, d, v) in &res.lagged {
-        f.matrix(&format!("density_lag{k}"), m, &lag_block(d, m))?;
-        if let Some(v) = v {
-            f.matrix(&format!("velocity_lag{k}"), m, &lag_block(v, m))?;
+    if let Some((d, v)) = &res.lagged {
+        for (l, k) in d.lags().iter().enumerate() {
+            f.matrix(&format!("density_lag{k}"), m, &d.matrix(l))?;
+            if let Some(v) = v {
+                f.matrix(&format!("velocity_lag{k}"), m, &v.matrix(l))?;
+            }
         }
     }
     let samples = res.density.count();
@@ -416,7 +485,10 @@ fn run_files(cfg: &Config, sys: &System, opt: &RunOptions, res: &RunResult, th: 
         "theory": theory_json(th),
         "agreement_with_theory": if t.is_some() { agreement } else { serde_json::Value::Null },
     });
-    f.text("summary.json", serde_json::to_string_pretty(&summary)? + "\n");
+    f.text(
+        "summary.json",
+        serde_json::to_string_pretty(&summary)? + "\n",
+    );
     let shard = Shard {
         version: env!("CARGO_PKG_VERSION").into(),
         config: cfg.clone(),
@@ -431,7 +503,9 @@ fn run_files(cfg: &Config, sys: &System, opt: &RunOptions, res: &RunResult, th: 
 
 fn theory_json(th: &Result<Theory, String>) -> serde_json::Value {
     match th {
-        Ok(t) => json!({ "available": true, "solver": t.solver, "relative_residual": t.residual, "note": t.note }),
+        Ok(t) => {
+            json!({ "available": true, "solver": t.solver, "relative_residual": t.residual, "note": t.note })
+        }
         Err(reason) => json!({ "available": false, "reason": reason }),
     }
 }
@@ -442,9 +516,18 @@ fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files
     let reg = regions(sys);
     let mut f = Files::default();
     let rows = |mu: &[f64], c: &[f64]| -> Vec<Row> {
-        (0..m).map(|i| Row { mean: (mu[i], f64::NAN), var: (c[i * m + i], f64::NAN), theory: None }).collect()
+        (0..m)
+            .map(|i| Row {
+                mean: (mu[i], f64::NAN),
+                var: (c[i * m + i], f64::NAN),
+                theory: None,
+            })
+            .collect()
     };
-    f.text("density.csv", profile_csv(&x, &reg, &rows(&th.density_mean, &th.density_cov), false));
+    f.text(
+        "density.csv",
+        profile_csv(&x, &reg, &rows(&th.density_mean, &th.density_cov), false),
+    );
     f.matrix("density_cov", m, &th.density_cov)?;
     if let (Some(vm), Some(vc)) = (&th.velocity_mean, &th.velocity_cov) {
         f.text("velocity.csv", profile_csv(&x, &reg, &rows(vm, vc), false));
@@ -463,7 +546,10 @@ fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files
         "system": sys,
         "theory": theory_json(&Ok(th.clone())),
     });
-    f.text("summary.json", serde_json::to_string_pretty(&summary).context("summary")? + "\n");
+    f.text(
+        "summary.json",
+        serde_json::to_string_pretty(&summary).context("summary")? + "\n",
+    );
     Ok(f)
 }
 
@@ -479,7 +565,10 @@ fn report_run(dir: &Path, res: &RunResult, th: &Result<Theory, String>) {
         res.negative_events
     );
     match th {
-        Ok(t) => println!("theory columns from {} (relative residual {:.2e})", t.solver, t.residual),
+        Ok(t) => println!(
+            "theory columns from {} (relative residual {:.2e})",
+            t.solver, t.residual
+        ),
         Err(r) => println!("no exact theory for this config: {r}"),
     }
 }

@@ -159,7 +159,10 @@ pub struct RunConfig {
 
 impl Default for RunConfig {
     fn default() -> Self {
-        Self { seed: 1, replicas: 1 }
+        Self {
+            seed: 1,
+            replicas: 1,
+        }
     }
 }
 
@@ -284,7 +287,9 @@ impl Config {
                 let grid = Grid::new(cells, length).map_err(|e| ConfigError(e.to_string()))?;
                 let diffusion = need("physics.diffusion", p.diffusion)?;
                 if !(diffusion.is_finite() && diffusion > 0.0) {
-                    return bad(format!("physics.diffusion = {diffusion} must be positive and finite"));
+                    return bad(format!(
+                        "physics.diffusion = {diffusion} must be positive and finite"
+                    ));
                 }
                 let dt = self.dt(grid.dt_max(diffusion))?;
                 let s = DiffusionSystem {
@@ -339,7 +344,9 @@ impl Config {
             (Some(dt), None) => Ok(dt),
             (None, Some(f)) => {
                 if !(f.is_finite() && f > 0.0) {
-                    return bad(format!("time.dt_fraction = {f} must be positive and finite"));
+                    return bad(format!(
+                        "time.dt_fraction = {f} must be positive and finite"
+                    ));
                 }
                 Ok(f * dt_max)
             }

@@ -6,6 +6,8 @@
 
 pub mod commands;
 pub mod config;
+pub mod figure;
 pub mod output;
+pub mod plot;
 pub mod run;
 pub mod theory;

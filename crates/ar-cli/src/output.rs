@@ -84,16 +84,38 @@ fn num(x: f64) -> String {
 /// (files written by `arsim theory`).
 pub fn profile_csv(x: &[f64], regions: &[&str], rows: &[Row], with_errors: bool) -> String {
     let theory = rows.iter().any(|r| r.theory.is_some());
-    let mut s = String::from(if with_errors { "cell,x,region,mean,mean_err,var,var_err" } else { "cell,x,region,mean,var" });
+    let mut s = String::from(if with_errors {
+        "cell,x,region,mean,mean_err,var,var_err"
+    } else {
+        "cell,x,region,mean,var"
+    });
     if theory {
         s.push_str(",theory_mean,theory_var");
     }
     s.push('\n');
     for (i, r) in rows.iter().enumerate() {
         if with_errors {
-            write!(s, "{},{},{},{},{},{},{}", i + 1, x[i], regions[i], r.mean.0, num(r.mean.1), r.var.0, num(r.var.1))
+            write!(
+                s,
+                "{},{},{},{},{},{},{}",
+                i + 1,
+                x[i],
+                regions[i],
+                r.mean.0,
+                num(r.mean.1),
+                r.var.0,
+                num(r.var.1)
+            )
         } else {
-            write!(s, "{},{},{},{},{}", i + 1, x[i], regions[i], r.mean.0, r.var.0)
+            write!(
+                s,
+                "{},{},{},{},{}",
+                i + 1,
+                x[i],
+                regions[i],
+                r.mean.0,
+                r.var.0
+            )
         }
         .expect("write to string");
         if let Some((m, v)) = r.theory {

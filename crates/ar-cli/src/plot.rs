@@ -34,12 +34,19 @@ pub fn chosen_rows(m: usize) -> Vec<usize> {
 /// x positions of the interfaces: midway between neighbouring rows whose region differs.
 pub fn interfaces(x: &[f64], regions: Option<&[String]>) -> Vec<f64> {
     let Some(r) = regions else { return vec![] };
-    (1..x.len().min(r.len())).filter(|&i| r[i] != r[i - 1]).map(|i| 0.5 * (x[i - 1] + x[i])).collect()
+    (1..x.len().min(r.len()))
+        .filter(|&i| r[i] != r[i - 1])
+        .map(|i| 0.5 * (x[i - 1] + x[i]))
+        .collect()
 }
 
 fn is_train(dir: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else { return false };
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { return false };
+    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return false;
+    };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return false;
+    };
     v.pointer("/system/model").and_then(|m| m.as_str()) == Some("train")
 }
 
@@ -50,8 +57,16 @@ enum Quantity {
     Velocity,
 }
 
-fn profile_figure(table: &Table, cov: Option<(usize, Vec<f64>)>, q: Quantity) -> anyhow::Result<Figure> {
-    let need = |c: &str| table.numbers(c).with_context(|| format!("missing column {c}"));
+fn profile_figure(
+    table: &Table,
+    cov: Option<(usize, Vec<f64>)>,
+    q: Quantity,
+) -> anyhow::Result<Figure> {
+    let need = |c: &str| {
+        table
+            .numbers(c)
+            .with_context(|| format!("missing column {c}"))
+    };
     let cell = need("cell")?;
     let train = matches!(q, Quantity::Density { train: true } | Quantity::Velocity);
     // The train model has dx = 1 and is plotted against the train number.
@@ -79,41 +94,98 @@ fn profile_figure(table: &Table, cov: Option<(usize, Vec<f64>)>, q: Quantity) ->
         vlines: vlines.clone(),
         ..Default::default()
     };
-    a.series.push(Series::new("measured", x.clone(), mean.clone(), Style::Points, C_MEASURED).with_err(mean_err));
+    a.series.push(
+        Series::new(
+            "measured",
+            x.clone(),
+            mean.clone(),
+            Style::Points,
+            C_MEASURED,
+        )
+        .with_err(mean_err),
+    );
     if let Some(t) = &th_mean {
-        a.series.push(Series::new("theory", x.clone(), t.clone(), Style::Line, C_THEORY));
+        a.series.push(Series::new(
+            "theory",
+            x.clone(),
+            t.clone(),
+            Style::Line,
+            C_THEORY,
+        ));
     }
 
-    let mut b = XyPanel { x_label: x_label.into(), vlines: vlines.clone(), ..Default::default() };
+    let mut b = XyPanel {
+        x_label: x_label.into(),
+        vlines: vlines.clone(),
+        ..Default::default()
+    };
     match q {
         Quantity::Density { .. } => {
             // Poisson: var = mean/dx. dx from the first centre, x_1 = dx/2 (1 for trains).
             let dx = if train { 1.0 } else { 2.0 * need("x")?[0] };
-            let norm = |v: &[f64], m: &[f64]| -> Vec<f64> { v.iter().zip(m).map(|(v, m)| v / (m / dx)).collect() };
+            let norm = |v: &[f64], m: &[f64]| -> Vec<f64> {
+                v.iter().zip(m).map(|(v, m)| v / (m / dx)).collect()
+            };
             b.title = format!("(b) variance / (mean/dx) of the {name}");
             b.y_label = "<d rho_i^2> / (<rho_i>/dx)".into();
             if train {
                 b.y_label = "<d n_i^2> / <n_i>".into();
             }
             b.hlines.push((1.0, Some("Poisson".into())));
-            b.series.push(Series::new("measured", x.clone(), norm(&var, &mean), Style::Points, C_MEASURED).with_err(norm(&var_err, &mean)));
+            b.series.push(
+                Series::new(
+                    "measured",
+                    x.clone(),
+                    norm(&var, &mean),
+                    Style::Points,
+                    C_MEASURED,
+                )
+                .with_err(norm(&var_err, &mean)),
+            );
             if let (Some(tv), Some(tm)) = (&th_var, &th_mean) {
-                b.series.push(Series::new("theory", x.clone(), norm(tv, tm), Style::Line, C_THEORY));
+                b.series.push(Series::new(
+                    "theory",
+                    x.clone(),
+                    norm(tv, tm),
+                    Style::Line,
+                    C_THEORY,
+                ));
             }
         }
         Quantity::Velocity => {
             b.title = "(b) velocity variance".into();
             b.y_label = "<dv_i^2>".into();
-            b.series.push(Series::new("measured", x.clone(), var.clone(), Style::Points, C_MEASURED).with_err(var_err));
+            b.series.push(
+                Series::new(
+                    "measured",
+                    x.clone(),
+                    var.clone(),
+                    Style::Points,
+                    C_MEASURED,
+                )
+                .with_err(var_err),
+            );
             if let Some(tv) = &th_var {
-                b.series.push(Series::new("theory", x.clone(), tv.clone(), Style::Line, C_THEORY));
+                b.series.push(Series::new(
+                    "theory",
+                    x.clone(),
+                    tv.clone(),
+                    Style::Line,
+                    C_THEORY,
+                ));
             }
         }
     }
     let mut panels = vec![Panel::Xy(a), Panel::Xy(b)];
 
     if let Some((n, c)) = cov {
-        let sym = if q == Quantity::Velocity { "v" } else if train { "n" } else { "rho" };
+        let sym = if q == Quantity::Velocity {
+            "v"
+        } else if train {
+            "n"
+        } else {
+            "rho"
+        };
         panels.push(Panel::Heat(HeatPanel {
             title: format!("(c) covariance <d{sym}_i d{sym}_j>"),
             n,
@@ -131,8 +203,18 @@ fn profile_figure(table: &Table, cov: Option<(usize, Vec<f64>)>, q: Quantity) ->
         for (k, &j) in rows.iter().enumerate() {
             let y: Vec<f64> = (0..n).map(|i| c[i * n + (j - 1)]).collect();
             let color = if k == 0 { C_MEASURED } else { C_MEASURED2 };
-            let xs = if x.len() == n { x.clone() } else { (1..=n).map(|i| i as f64).collect() };
-            d.series.push(Series::new(format!("j = {j}"), xs, y, Style::PointsLine, color));
+            let xs = if x.len() == n {
+                x.clone()
+            } else {
+                (1..=n).map(|i| i as f64).collect()
+            };
+            d.series.push(Series::new(
+                format!("j = {j}"),
+                xs,
+                y,
+                Style::PointsLine,
+                color,
+            ));
         }
         d.hlines.push((0.0, None));
         panels.push(Panel::Xy(d));
@@ -153,15 +235,26 @@ fn profile_figure(table: &Table, cov: Option<(usize, Vec<f64>)>, q: Quantity) ->
 pub fn plot_run(dir: &Path) -> anyhow::Result<()> {
     let train = is_train(dir);
     let mut figures = Vec::new();
-    for (stem, q) in [("density", Quantity::Density { train }), ("velocity", Quantity::Velocity)] {
+    for (stem, q) in [
+        ("density", Quantity::Density { train }),
+        ("velocity", Quantity::Velocity),
+    ] {
         let csv = dir.join(format!("{stem}.csv"));
         if q == Quantity::Velocity && !csv.exists() {
             continue;
         }
         let table = Table::read(&csv)?;
         let cov_path = dir.join(format!("{stem}_cov.csv"));
-        let cov = if cov_path.exists() { Some(read_matrix(&cov_path)?) } else { None };
-        figures.push((stem, profile_figure(&table, cov, q).with_context(|| format!("plotting {}", csv.display()))?));
+        let cov = if cov_path.exists() {
+            Some(read_matrix(&cov_path)?)
+        } else {
+            None
+        };
+        figures.push((
+            stem,
+            profile_figure(&table, cov, q)
+                .with_context(|| format!("plotting {}", csv.display()))?,
+        ));
     }
     // Every input is read and checked before the first picture is written.
     for (stem, f) in figures {

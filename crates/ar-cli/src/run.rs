@@ -6,7 +6,10 @@
 
 use crate::config::System;
 use ar_core::stats::CovarianceStats;
-use ar_coupling::{diffusion::DiffusionRun, train::TrainRun, CouplingError, MassBalance, Simulation, Streams};
+use ar_core::LagCorrelations;
+use ar_coupling::{
+    diffusion::DiffusionRun, train::TrainRun, CouplingError, MassBalance, Simulation, Streams,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -43,9 +46,8 @@ pub struct RunResult {
     pub density: CovarianceStats,
     /// Train velocities (train model only).
     pub velocity: Option<CovarianceStats>,
-    /// Per lag: statistics of the stacked vector `[x(t), x(t - lag)]` (dimension `2 M`;
-    /// its off-diagonal block is the two-time correlation). Densities, then velocities.
-    pub lagged: Vec<(usize, CovarianceStats, Option<CovarianceStats>)>,
+    /// Two-time correlations at the configured lags: densities, and velocities for trains.
+    pub lagged: Option<(LagCorrelations, Option<LagCorrelations>)>,
     /// Mass books of each replica.
     pub balances: Vec<MassBalance>,
     /// Negative-density events, summed.
@@ -60,7 +62,11 @@ pub struct RunResult {
 ///
 /// # Errors
 /// The coupler's construction error.
-pub fn build(sys: &System, seed: u64, replica: u64) -> Result<Box<dyn Simulation + Send>, CouplingError> {
+pub fn build(
+    sys: &System,
+    seed: u64,
+    replica: u64,
+) -> Result<Box<dyn Simulation + Send>, CouplingError> {
     Ok(match sys {
         System::Diffusion(s) => Box::new(DiffusionRun::new(s, seed, replica)?),
         System::Train(s) => Box::new(TrainRun::new(s, seed, replica)?),
@@ -70,13 +76,18 @@ pub fn build(sys: &System, seed: u64, replica: u64) -> Result<Box<dyn Simulation
 struct Replica {
     density: CovarianceStats,
     velocity: Option<CovarianceStats>,
-    lagged: Vec<(usize, CovarianceStats, Option<CovarianceStats>)>,
+    lagged: Option<(LagCorrelations, Option<LagCorrelations>)>,
     balance: MassBalance,
     negative: u64,
     invalid: u64,
 }
 
-fn run_replica(sys: &System, opt: &RunOptions, replica: u64, bar: &ProgressBar) -> Result<Replica, CouplingError> {
+fn run_replica(
+    sys: &System,
+    opt: &RunOptions,
+    replica: u64,
+    bar: &ProgressBar,
+) -> Result<Replica, CouplingError> {
     let m = sys.cells();
     let train = matches!(sys, System::Train(_));
     let mut sim = build(sys, opt.seed, replica)?;
@@ -85,18 +96,13 @@ fn run_replica(sys: &System, opt: &RunOptions, replica: u64, bar: &ProgressBar) 
     let batch = CovarianceStats::batch_len_for(samples, BATCHES);
     let mut density = CovarianceStats::new(m, batch);
     let mut velocity = train.then(|| CovarianceStats::new(m, batch));
-    let max_lag = opt.lags.iter().copied().max().unwrap_or(0);
-    let mut lagged: Vec<_> = opt
-        .lags
-        .iter()
-        .map(|&k| (k, CovarianceStats::new(2 * m, batch), train.then(|| CovarianceStats::new(2 * m, batch))))
-        .collect();
-    let width = sim.observables();
-    // Ring buffer of the last `max_lag + 1` observations (and their validity).
-    let mut ring = vec![0.0; (max_lag + 1) * width];
-    let mut valid_ring = vec![false; max_lag + 1];
-    let mut obs = vec![0.0; width];
-    let mut stacked = vec![0.0; 2 * m];
+    let mut lagged = (!opt.lags.is_empty()).then(|| {
+        (
+            LagCorrelations::new(m, &opt.lags, batch),
+            train.then(|| LagCorrelations::new(m, &opt.lags, batch)),
+        )
+    });
+    let mut obs = vec![0.0; sim.observables()];
     let mut invalid = 0;
     let tick = 4096u64;
     let total = opt.burn_in + opt.steps;
@@ -105,16 +111,21 @@ fn run_replica(sys: &System, opt: &RunOptions, replica: u64, bar: &ProgressBar) 
         if step % tick == 0 {
             bar.inc(tick);
         }
-        let measuring = step > opt.burn_in;
-        let sample = measuring && (step - opt.burn_in) % opt.sample_every == 0;
-        if max_lag == 0 && !sample {
+        if step <= opt.burn_in {
+            continue;
+        }
+        let sample = (step - opt.burn_in) % opt.sample_every == 0;
+        if lagged.is_none() && !sample {
             continue;
         }
         let valid = sim.observe(&mut obs);
-        let slot = (step as usize) % (max_lag + 1);
-        if max_lag > 0 {
-            ring[slot * width..(slot + 1) * width].copy_from_slice(&obs);
-            valid_ring[slot] = valid;
+        if let Some((ld, lv)) = lagged.as_mut() {
+            // Lags pair observations of the measured part only; the velocity pairs skip
+            // steps in which a train was empty.
+            ld.push(Some(&obs[..m]), sample);
+            if let Some(lv) = lv.as_mut() {
+                lv.push(valid.then_some(&obs[m..2 * m]), sample);
+            }
         }
         if !sample {
             continue;
@@ -127,37 +138,26 @@ fn run_replica(sys: &System, opt: &RunOptions, replica: u64, bar: &ProgressBar) 
                 invalid += 1;
             }
         }
-        for (k, ld, lv) in lagged.iter_mut() {
-            // Only lags whose earlier sample lies in the measured part.
-            if step - opt.burn_in <= *k as u64 {
-                continue;
-            }
-            let old = (step as usize - *k) % (max_lag + 1);
-            let past = &ring[old * width..(old + 1) * width];
-            stacked[..m].copy_from_slice(&obs[..m]);
-            stacked[m..].copy_from_slice(&past[..m]);
-            ld.push(&stacked);
-            if let Some(lv) = lv.as_mut() {
-                if valid && valid_ring[old] {
-                    stacked[..m].copy_from_slice(&obs[m..2 * m]);
-                    stacked[m..].copy_from_slice(&past[m..2 * m]);
-                    lv.push(&stacked);
-                }
-            }
-        }
     }
     bar.inc(total % tick);
     density.finish();
     if let Some(v) = velocity.as_mut() {
         v.finish();
     }
-    for (_, ld, lv) in lagged.iter_mut() {
+    if let Some((ld, lv)) = lagged.as_mut() {
         ld.finish();
         if let Some(lv) = lv.as_mut() {
             lv.finish();
         }
     }
-    Ok(Replica { density, velocity, lagged, balance: sim.balance(), negative: sim.negative_events(), invalid })
+    Ok(Replica {
+        density,
+        velocity,
+        lagged,
+        balance: sim.balance(),
+        negative: sim.negative_events(),
+        invalid,
+    })
 }
 
 /// Run the replicas and merge them in replica order.
@@ -171,16 +171,25 @@ pub fn run(sys: &System, opt: &RunOptions) -> Result<RunResult, anyhow::Error> {
     let bar = if opt.progress {
         let b = ProgressBar::new(n * (opt.burn_in + opt.steps));
         b.set_style(
-            ProgressStyle::with_template("{bar:40} {percent:>3}% steps {human_pos}/{human_len} eta {eta}")
-                .expect("valid template"),
+            ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% steps {human_pos}/{human_len} eta {eta}",
+            )
+            .expect("valid template"),
         );
         b
     } else {
         ProgressBar::hidden()
     };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(opt.threads).build()?;
-    let reps: Vec<Result<Replica, CouplingError>> =
-        pool.install(|| opt.replicas.clone().into_par_iter().map(|r| run_replica(sys, opt, r, &bar)).collect());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opt.threads)
+        .build()?;
+    let reps: Vec<Result<Replica, CouplingError>> = pool.install(|| {
+        opt.replicas
+            .clone()
+            .into_par_iter()
+            .map(|r| run_replica(sys, opt, r, &bar))
+            .collect()
+    });
     bar.finish_and_clear();
     let mut it = reps.into_iter();
     let first = it.next().expect("at least one replica")?;
@@ -217,9 +226,9 @@ impl RunResult {
         if let (Some(a), Some(b)) = (self.velocity.as_mut(), r.velocity.as_ref()) {
             a.merge(b);
         }
-        for (a, b) in self.lagged.iter_mut().zip(&r.lagged) {
-            a.1.merge(&b.1);
-            if let (Some(x), Some(y)) = (a.2.as_mut(), b.2.as_ref()) {
+        if let (Some(a), Some(b)) = (self.lagged.as_mut(), r.lagged.as_ref()) {
+            a.0.merge(&b.0);
+            if let (Some(x), Some(y)) = (a.1.as_mut(), b.1.as_ref()) {
                 x.merge(y);
             }
         }

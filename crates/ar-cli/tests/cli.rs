@@ -28,7 +28,10 @@ replicas = 3
 "#;
 
 fn arsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arsim")).args(args).output().expect("run arsim")
+    Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(args)
+        .output()
+        .expect("run arsim")
 }
 
 fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -59,17 +62,43 @@ fn bad_configs_are_refused_with_one_line() {
     refused(&BASE.replace("diffusion = 1.0\n", ""), "physics.diffusion");
     refused(&BASE.replace("steps = 4000\n", ""), "steps");
     refused(&BASE.replace("cells = 8", "cells = 0"), "grid.cells");
-    refused(&BASE.replace("diffusion = 1.0", "diffusion = -2.0"), "physics.diffusion");
-    refused(&BASE.replace("left_density = 400.0", "left_density = -1.0"), "physics.left_density");
-    refused(&BASE.replace("right_density = 800.0", "right_density = inf"), "physics.right_density");
-    refused(&BASE.replace("dt_fraction = 0.05", "dt_fraction = 1.2"), "time.dt");
+    refused(
+        &BASE.replace("diffusion = 1.0", "diffusion = -2.0"),
+        "physics.diffusion",
+    );
+    refused(
+        &BASE.replace("left_density = 400.0", "left_density = -1.0"),
+        "physics.left_density",
+    );
+    refused(
+        &BASE.replace("right_density = 800.0", "right_density = inf"),
+        "physics.right_density",
+    );
+    refused(
+        &BASE.replace("dt_fraction = 0.05", "dt_fraction = 1.2"),
+        "time.dt",
+    );
     refused(&BASE.replace("steps = 4000", "steps = 0"), "time.steps");
-    refused(&BASE.replace("lattice-walkers", "lattice-walker"), "lattice-walker");
-    refused(&BASE.replace("\"stochastic\"", "\"stochastik\""), "stochastik");
-    refused(&BASE.replace("interface = 4", "interface = 9"), "method.interface");
+    refused(
+        &BASE.replace("lattice-walkers", "lattice-walker"),
+        "lattice-walker",
+    );
+    refused(
+        &BASE.replace("\"stochastic\"", "\"stochastik\""),
+        "stochastik",
+    );
+    refused(
+        &BASE.replace("interface = 4", "interface = 9"),
+        "method.interface",
+    );
     // Lattice walkers need 2 lambda <= 1 even with a Crank-Nicolson continuum.
     refused(
-        &BASE.replace("dt_fraction = 0.05", "dt_fraction = 1.5").replace("interface = 4", "interface = 4\nscheme = \"crank-nicolson\""),
+        &BASE
+            .replace("dt_fraction = 0.05", "dt_fraction = 1.5")
+            .replace(
+                "interface = 4",
+                "interface = 4\nscheme = \"crank-nicolson\"",
+            ),
         "time.dt",
     );
 }
@@ -79,11 +108,21 @@ fn run_writes_the_contract_files_and_balances_mass() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_config(tmp.path(), "ok.toml", BASE);
     let out = tmp.path().join("out");
-    let o = arsim(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"]);
+    let o = arsim(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("density.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next().unwrap(), "cell,x,region,mean,mean_err,var,var_err,theory_mean,theory_var");
+    assert_eq!(
+        lines.next().unwrap(),
+        "cell,x,region,mean,mean_err,var,var_err,theory_mean,theory_var"
+    );
     let rows: Vec<_> = lines.collect();
     assert_eq!(rows.len(), 8);
     assert!(rows[0].starts_with("1,0.0625,particle,"));
@@ -94,8 +133,11 @@ fn run_writes_the_contract_files_and_balances_mass() {
     assert!(cov.lines().all(|l| l.split(',').count() == 8));
     let npy = std::fs::read(out.join("density_cov.npy")).unwrap();
     assert_eq!(&npy[..6], b"\x93NUMPY");
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let d = s["mass_balance"]["max_abs_discrepancy_per_replica"].as_f64().unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let d = s["mass_balance"]["max_abs_discrepancy_per_replica"]
+        .as_f64()
+        .unwrap();
     assert!(d < 1e-6, "mass discrepancy {d}");
     assert_eq!(s["seed"], 5);
     assert_eq!(s["samples"], 3 * 2000);
@@ -103,15 +145,31 @@ fn run_writes_the_contract_files_and_balances_mass() {
 
     // Same seed, two threads: identical statistics.
     let out2 = tmp.path().join("out2");
-    let o = arsim(&["run", cfg.to_str().unwrap(), "--out", out2.to_str().unwrap(), "--threads", "2"]);
+    let o = arsim(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
     assert!(o.status.success());
     for f in ["density.csv", "density_cov.csv", "density_cov.npy"] {
-        assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(out2.join(f)).unwrap(), "{f} differs between thread counts");
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(out2.join(f)).unwrap(),
+            "{f} differs between thread counts"
+        );
     }
 
     // theory writes the same names without the error columns.
     let th = tmp.path().join("th");
-    let o = arsim(&["theory", cfg.to_str().unwrap(), "--out", th.to_str().unwrap()]);
+    let o = arsim(&[
+        "theory",
+        cfg.to_str().unwrap(),
+        "--out",
+        th.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(th.join("density.csv")).unwrap();
     assert!(csv.starts_with("cell,x,region,mean,var\n"));
@@ -125,7 +183,12 @@ fn check_prints_the_derived_numbers() {
     let o = arsim(&["check", cfg.to_str().unwrap()]);
     assert!(o.status.success());
     let s = String::from_utf8_lossy(&o.stdout);
-    for k in ["dx         0.125", "dt_max     0.0078125", "lambda     0.025", "expected   50 walkers"] {
+    for k in [
+        "dx         0.125",
+        "dt_max     0.0078125",
+        "lambda     0.025",
+        "expected   50 walkers",
+    ] {
         assert!(s.contains(k), "missing {k:?} in\n{s}");
     }
 }
@@ -142,7 +205,12 @@ fn every_shipped_config_passes_check() {
                 stack.push(p);
             } else if p.extension().is_some_and(|x| x == "toml") {
                 let o = arsim(&["check", p.to_str().unwrap()]);
-                assert!(o.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&o.stderr));
+                assert!(
+                    o.status.success(),
+                    "{}: {}",
+                    p.display(),
+                    String::from_utf8_lossy(&o.stderr)
+                );
                 n += 1;
             }
         }

@@ -22,7 +22,7 @@ impl Fill {
     /// Draw a particle count with mean `mean` (negative means are clamped to zero: a
     /// continuum density that a fluctuation drove negative sends no particles).
     pub fn sample<R: Rng + ?Sized>(&self, mean: f64, rng: &mut R) -> u64 {
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return 0;
         }
         match self {
@@ -37,7 +37,7 @@ impl Fill {
 
     /// Variance of the count drawn for mean `mean`: `m` (Poisson) or `f (1 - f)` (rounded).
     pub fn variance(&self, mean: f64) -> f64 {
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return 0.0;
         }
         match self {

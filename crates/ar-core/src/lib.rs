@@ -26,6 +26,7 @@
 mod error;
 mod fill;
 mod grid;
+mod lagged;
 mod method;
 pub mod seed;
 pub mod stats;
@@ -34,4 +35,5 @@ pub mod system;
 pub use error::CoreError;
 pub use fill::Fill;
 pub use grid::Grid;
+pub use lagged::LagCorrelations;
 pub use method::{ContinuumMethod, Crossings, Edge, ParticleMethod};

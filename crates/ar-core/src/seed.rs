@@ -6,8 +6,8 @@
 //! on any machine and for any thread count, because a replica's stream never depends on
 //! which thread runs it.
 
-pub use rand_xoshiro::Xoshiro256PlusPlus;
 use rand::SeedableRng;
+pub use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// The workspace's random generator.
 pub type SimRng = Xoshiro256PlusPlus;

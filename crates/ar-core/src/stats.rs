@@ -59,16 +59,14 @@ impl Moments {
         let d = self.dim();
         self.n += 1;
         let inv = 1.0 / self.n as f64;
-        let mut delta = vec![0.0; d];
-        for i in 0..d {
-            delta[i] = x[i] - self.mean[i];
-            self.mean[i] += delta[i] * inv;
+        let delta: Vec<f64> = x.iter().zip(&self.mean).map(|(x, m)| x - m).collect();
+        for (m, dl) in self.mean.iter_mut().zip(&delta) {
+            *m += dl * inv;
         }
-        for i in 0..d {
+        for (i, row) in self.m2.chunks_exact_mut(d).enumerate() {
             let a = x[i] - self.mean[i];
-            let row = &mut self.m2[i * d..(i + 1) * d];
-            for j in 0..d {
-                row[j] += delta[j] * a;
+            for (r, dl) in row.iter_mut().zip(&delta) {
+                *r += dl * a;
             }
         }
     }
@@ -92,13 +90,18 @@ impl Moments {
         let n = na + nb;
         let w = na * nb / n;
         let delta: Vec<f64> = (0..d).map(|i| other.mean[i] - self.mean[i]).collect();
-        for i in 0..d {
-            for j in 0..d {
-                self.m2[i * d + j] += other.m2[i * d + j] + w * delta[i] * delta[j];
+        for ((row, orow), di) in self
+            .m2
+            .chunks_exact_mut(d)
+            .zip(other.m2.chunks_exact(d))
+            .zip(&delta)
+        {
+            for ((r, o), dj) in row.iter_mut().zip(orow).zip(&delta) {
+                *r += o + w * di * dj;
             }
         }
-        for i in 0..d {
-            self.mean[i] += delta[i] * nb / n;
+        for (m, di) in self.mean.iter_mut().zip(&delta) {
+            *m += di * nb / n;
         }
         self.n += other.n;
     }
@@ -282,7 +285,9 @@ impl CovarianceStats {
 
     /// Number of samples so far.
     pub fn count(&self) -> u64 {
-        self.batches.iter().map(|b| b.count()).sum::<u64>() + self.current.count() + self.rows as u64
+        self.batches.iter().map(|b| b.count()).sum::<u64>()
+            + self.current.count()
+            + self.rows as u64
     }
 
     /// Batch-means standard error of a statistic `f` of the moments: the spread of `f`

@@ -82,7 +82,11 @@ fn positive(key: &'static str, value: f64) -> Result<(), SystemError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(SystemError::OutOfRange { key, value, limit: "must be positive and finite".into() })
+        Err(SystemError::OutOfRange {
+            key,
+            value,
+            limit: "must be positive and finite".into(),
+        })
     }
 }
 
@@ -90,7 +94,11 @@ fn non_negative(key: &'static str, value: f64) -> Result<(), SystemError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(SystemError::OutOfRange { key, value, limit: "must be non-negative and finite".into() })
+        Err(SystemError::OutOfRange {
+            key,
+            value,
+            limit: "must be non-negative and finite".into(),
+        })
     }
 }
 
@@ -147,12 +155,17 @@ impl Layout {
                 return bad("method.particle = \"trains\" needs physics.model = \"train\"".into())
             }
             (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, true) => {
-                return bad("physics.model = \"train\" takes method.particle = \"trains\" or \"none\"".into())
+                return bad(
+                    "physics.model = \"train\" takes method.particle = \"trains\" or \"none\""
+                        .into(),
+                )
             }
             _ => {}
         }
         if self.particle == ParticleKind::None && self.continuum == ContinuumKind::None {
-            return bad("method.particle and method.continuum are both \"none\": nothing to run".into());
+            return bad(
+                "method.particle and method.continuum are both \"none\": nothing to run".into(),
+            );
         }
         let r = &self.particle_cells;
         if r.end > cells || r.start > r.end {
@@ -166,7 +179,10 @@ impl Layout {
             return bad("method.interface / particle_cells: the particle region is empty".into());
         }
         if self.continuum == ContinuumKind::None && r.len() != cells {
-            return bad("method.continuum = \"none\" needs the particle region to cover the whole grid".into());
+            return bad(
+                "method.continuum = \"none\" needs the particle region to cover the whole grid"
+                    .into(),
+            );
         }
         if self.particle == ParticleKind::None && !r.is_empty() {
             return bad("method.particle = \"none\" takes no interface or particle_cells".into());
@@ -178,7 +194,10 @@ impl Layout {
         }
         if let Some(n) = self.noisy_faces {
             if n > cells + 1 {
-                return bad(format!("method.noisy_faces = {n} exceeds the {} faces of the grid", cells + 1));
+                return bad(format!(
+                    "method.noisy_faces = {n} exceeds the {} faces of the grid",
+                    cells + 1
+                ));
             }
             if self.continuum != ContinuumKind::Stochastic {
                 return bad("method.noisy_faces needs method.continuum = \"stochastic\"".into());
@@ -327,20 +346,38 @@ impl TrainSystem {
     /// A [`SystemError`] naming the config key and the limit.
     pub fn validate(&self) -> Result<(), SystemError> {
         if self.trains == 0 {
-            return Err(SystemError::OutOfRange { key: "grid.cells", value: 0.0, limit: "must be at least 1".into() });
+            return Err(SystemError::OutOfRange {
+                key: "grid.cells",
+                value: 0.0,
+                limit: "must be at least 1".into(),
+            });
         }
         positive("physics.tau", self.tau)?;
         non_negative("physics.left_passengers", self.left.passengers)?;
         non_negative("physics.right_passengers", self.right.passengers)?;
-        for (key, v) in [("physics.left_velocity", self.left.velocity), ("physics.right_velocity", self.right.velocity)] {
+        for (key, v) in [
+            ("physics.left_velocity", self.left.velocity),
+            ("physics.right_velocity", self.right.velocity),
+        ] {
             if !v.is_finite() {
-                return Err(SystemError::OutOfRange { key, value: v, limit: "must be finite".into() });
+                return Err(SystemError::OutOfRange {
+                    key,
+                    value: v,
+                    limit: "must be finite".into(),
+                });
             }
         }
         if self.layout.particle == ParticleKind::Trains {
-            for (key, n) in [("physics.left_passengers", self.left.passengers), ("physics.right_passengers", self.right.passengers)] {
+            for (key, n) in [
+                ("physics.left_passengers", self.left.passengers),
+                ("physics.right_passengers", self.right.passengers),
+            ] {
                 if n.fract() != 0.0 {
-                    return Err(SystemError::OutOfRange { key, value: n, limit: "must be a whole number for the particle method".into() });
+                    return Err(SystemError::OutOfRange {
+                        key,
+                        value: n,
+                        limit: "must be a whole number for the particle method".into(),
+                    });
                 }
             }
         }

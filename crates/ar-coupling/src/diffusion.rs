@@ -157,11 +157,13 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
 
     /// Handshake (or reservoir) densities beyond the particle block's two ends.
     fn edge_densities(&self) -> (f64, f64) {
-        let l = self
-            .left
+        let l = self.left.as_ref().map_or(self.left_density, |c| {
+            *c.densities().last().expect("non-empty block")
+        });
+        let r = self
+            .right
             .as_ref()
-            .map_or(self.left_density, |c| *c.densities().last().expect("non-empty block"));
-        let r = self.right.as_ref().map_or(self.right_density, |c| c.densities()[0]);
+            .map_or(self.right_density, |c| c.densities()[0]);
         (l, r)
     }
 
@@ -195,11 +197,19 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
         let (gl, gr) = self.edge_densities();
         let (to_left, to_right) = self.particle_step(gl, gr, rp);
         if let Some(c) = self.left.as_mut() {
-            let (jl, _) = c.step(Edge::Density(self.left_density), Edge::Transfer(to_left), rc);
+            let (jl, _) = c.step(
+                Edge::Density(self.left_density),
+                Edge::Transfer(to_left),
+                rc,
+            );
             self.balance.add_left(jl);
         }
         if let Some(c) = self.right.as_mut() {
-            let (_, jr) = c.step(Edge::Transfer(to_right), Edge::Density(self.right_density), rc);
+            let (_, jr) = c.step(
+                Edge::Transfer(to_right),
+                Edge::Density(self.right_density),
+                rc,
+            );
             self.balance.add_right(jr);
         }
     }
@@ -221,7 +231,11 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
             self.registers[0].add_continuum(jr);
         }
         if let Some(c) = self.right.as_mut() {
-            let (jl, jr) = c.step(Edge::Density(ghost_r), Edge::Density(self.right_density), rc);
+            let (jl, jr) = c.step(
+                Edge::Density(ghost_r),
+                Edge::Density(self.right_density),
+                rc,
+            );
             self.balance.add_right(jr);
             self.registers[1].reset();
             self.registers[1].add_continuum(jl);
@@ -293,7 +307,13 @@ impl DiffusionRun {
         };
         let left = make_c(&lb)?;
         let right = make_c(&rb)?;
-        let fill_for = |touches_boundary: bool| if touches_boundary { l.reservoir } else { l.handshake };
+        let fill_for = |touches_boundary: bool| {
+            if touches_boundary {
+                l.reservoir
+            } else {
+                l.handshake
+            }
+        };
         let wp = WalkerParams {
             cells: block.len(),
             dx,
@@ -316,9 +336,13 @@ impl DiffusionRun {
                     .map_err(|e| unsupported(e.to_string()))?;
                 DiffusionRun::Lattice(Hybrid::new(Some(p), block, left, right, ld, rd, c, k)?)
             }
-            ParticleKind::None => DiffusionRun::Lattice(Hybrid::new(None, 0..0, left, None, ld, rd, c, k)?),
+            ParticleKind::None => {
+                DiffusionRun::Lattice(Hybrid::new(None, 0..0, left, None, ld, rd, c, k)?)
+            }
             ParticleKind::Trains => {
-                return Err(unsupported("method.particle = \"trains\" is a train-model method".into()))
+                return Err(unsupported(
+                    "method.particle = \"trains\" is a train-model method".into(),
+                ))
             }
         })
     }

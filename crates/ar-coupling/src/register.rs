@@ -24,7 +24,9 @@ pub struct MassBalance {
 impl MassBalance {
     /// `current - initial - (in - out)`: zero to round-off when mass is conserved.
     pub fn discrepancy(&self) -> f64 {
-        self.current - self.initial - (self.left_in + self.right_in - self.left_out - self.right_out)
+        self.current
+            - self.initial
+            - (self.left_in + self.right_in - self.left_out - self.right_out)
     }
 
     /// Record a signed transfer `j` into the domain through the left outer face.

@@ -99,18 +99,29 @@ impl TrainRun {
         let m = sys.trains;
         let unsupported = |e: String| CouplingError::Unsupported(e);
         if !matches!(l.particle, ParticleKind::Trains | ParticleKind::None) {
-            return Err(unsupported("the train model takes method.particle = \"trains\" or \"none\"".into()));
+            return Err(unsupported(
+                "the train model takes method.particle = \"trains\" or \"none\"".into(),
+            ));
         }
         let (nl, nr) = (sys.left.passengers, sys.right.passengers);
         let (pl, pr) = (nl * sys.left.velocity, nr * sys.right.velocity);
         let line = |a: f64, b: f64, i: usize| a + (i + 1) as f64 / (m + 1) as f64 * (b - a);
         let nbar: Vec<f64> = (0..m).map(|i| line(nl, nr, i)).collect();
         let pbar: Vec<f64> = (0..m).map(|i| line(pl, pr, i)).collect();
-        let vbar = |i: usize| if nbar[i] > 0.0 { pbar[i] / nbar[i] } else { 0.0 };
+        let vbar = |i: usize| {
+            if nbar[i] > 0.0 {
+                pbar[i] / nbar[i]
+            } else {
+                0.0
+            }
+        };
         let mut rng = stream(seed, replica, Component::Initial);
         let block = l.particle_cells.clone();
         let particles = if l.particle == ParticleKind::Trains {
-            let counts = block.clone().map(|i| Fill::Poisson.sample(nbar[i], &mut rng)).collect();
+            let counts = block
+                .clone()
+                .map(|i| Fill::Poisson.sample(nbar[i], &mut rng))
+                .collect();
             let v = block.clone().map(vbar).collect();
             Some(Trains::new(counts, v, sys.tau).map_err(|e| unsupported(e.to_string()))?)
         } else {
@@ -121,9 +132,15 @@ impl TrainRun {
                 return Ok(None);
             }
             let noisy = (r.start..=r.end).map(|f| l.face_is_noisy(f)).collect();
-            TrainContinuum::new(nbar[r.clone()].to_vec(), pbar[r].to_vec(), sys.tau, sys.continuum_dt(), noisy)
-                .map(Some)
-                .map_err(|e| unsupported(e.to_string()))
+            TrainContinuum::new(
+                nbar[r.clone()].to_vec(),
+                pbar[r].to_vec(),
+                sys.tau,
+                sys.continuum_dt(),
+                noisy,
+            )
+            .map(Some)
+            .map_err(|e| unsupported(e.to_string()))
         };
         let [lb, rb] = l.continuum_blocks(m);
         let (left, right) = (make_c(lb)?, make_c(rb)?);
@@ -196,7 +213,10 @@ impl TrainRun {
     }
 
     fn outer(p: Platform) -> TrainEdge {
-        TrainEdge::Platform { passengers: p.passengers, velocity: p.velocity }
+        TrainEdge::Platform {
+            passengers: p.passengers,
+            velocity: p.velocity,
+        }
     }
 
     /// `(n, p)` of the continuum train next to the left and right interfaces (`None` where
@@ -206,15 +226,26 @@ impl TrainRun {
             let i = c.cells() - 1;
             (c.passengers()[i], c.momenta()[i])
         });
-        let r = self.right.as_ref().map(|c| (c.passengers()[0], c.momenta()[0]));
+        let r = self
+            .right
+            .as_ref()
+            .map(|c| (c.passengers()[0], c.momenta()[0]));
         (l, r)
     }
 
     /// The reservoir beyond one end of the particle block: the outer platform, or a
     /// handshake filled from continuum state `(n, p)`.
-    fn reservoir<R: Rng + ?Sized>(&self, hs: Option<(f64, f64)>, outer: Platform, rng: &mut R) -> EndReservoir {
+    fn reservoir<R: Rng + ?Sized>(
+        &self,
+        hs: Option<(f64, f64)>,
+        outer: Platform,
+        rng: &mut R,
+    ) -> EndReservoir {
         match hs {
-            None => EndReservoir { passengers: outer.passengers as u64, velocity: outer.velocity },
+            None => EndReservoir {
+                passengers: outer.passengers as u64,
+                velocity: outer.velocity,
+            },
             Some((n, p)) => EndReservoir {
                 passengers: self.handshake.sample(n, rng),
                 velocity: if n > 0.0 { p / n } else { 0.0 },
@@ -271,23 +302,46 @@ impl TrainRun {
     fn step_particles_first<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
         let (hl, hr) = self.interface_states();
         let (to_left, to_right) = self.particle_step(hl, hr, rp);
-        let (pl, pr) = (Self::outer(self.left_platform), Self::outer(self.right_platform));
+        let (pl, pr) = (
+            Self::outer(self.left_platform),
+            Self::outer(self.right_platform),
+        );
         if let Some(c) = self.left.as_mut() {
-            let t = c.step(pl, TrainEdge::Transfer { mass: to_left.0, momentum: to_left.1 }, rc);
+            let t = c.step(
+                pl,
+                TrainEdge::Transfer {
+                    mass: to_left.0,
+                    momentum: to_left.1,
+                },
+                rc,
+            );
             self.book_left(&t);
         }
         if let Some(c) = self.right.as_mut() {
-            let t = c.step(TrainEdge::Transfer { mass: to_right.0, momentum: to_right.1 }, pr, rc);
+            let t = c.step(
+                TrainEdge::Transfer {
+                    mass: to_right.0,
+                    momentum: to_right.1,
+                },
+                pr,
+                rc,
+            );
             self.book_right(&t);
         }
     }
 
     fn step_reflux<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
         let p = self.particles.as_ref().expect("hybrid has particles");
-        let ghost = |i: usize| TrainEdge::Platform { passengers: p.counts()[i] as f64, velocity: p.velocities()[i] };
+        let ghost = |i: usize| TrainEdge::Platform {
+            passengers: p.counts()[i] as f64,
+            velocity: p.velocities()[i],
+        };
         let (ghost_l, ghost_r) = (ghost(0), ghost(p.trains() - 1));
         let (old_l, old_r) = self.interface_states();
-        let (pl, pr) = (Self::outer(self.left_platform), Self::outer(self.right_platform));
+        let (pl, pr) = (
+            Self::outer(self.left_platform),
+            Self::outer(self.right_platform),
+        );
         for r in self.registers.iter_mut().flatten() {
             r.reset();
         }
@@ -309,11 +363,13 @@ impl TrainRun {
         // 2. Particle substeps, handshakes interpolated linearly in time.
         let k = self.substeps as f64;
         let lerp = |a: Option<(f64, f64)>, b: Option<(f64, f64)>, t: f64| {
-            a.zip(b).map(|(a, b)| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)))
+            a.zip(b)
+                .map(|(a, b)| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)))
         };
         for s in 0..self.substeps {
             let t = s as f64 / k;
-            let (to_left, to_right) = self.particle_step(lerp(old_l, prov_l, t), lerp(old_r, prov_r, t), rp);
+            let (to_left, to_right) =
+                self.particle_step(lerp(old_l, prov_l, t), lerp(old_r, prov_r, t), rp);
             self.registers[0][0].add_particles(to_left.0);
             self.registers[0][1].add_particles(to_left.1);
             self.registers[1][0].add_particles(to_right.0);
@@ -322,10 +378,18 @@ impl TrainRun {
         // 3. Reflux: replace the continuum's interface transfers by the particles'.
         if let Some(c) = self.left.as_mut() {
             let i = c.cells() - 1;
-            c.add(i, self.registers[0][0].correction(), self.registers[0][1].correction());
+            c.add(
+                i,
+                self.registers[0][0].correction(),
+                self.registers[0][1].correction(),
+            );
         }
         if let Some(c) = self.right.as_mut() {
-            c.add(0, self.registers[1][0].correction(), self.registers[1][1].correction());
+            c.add(
+                0,
+                self.registers[1][0].correction(),
+                self.registers[1][1].correction(),
+            );
         }
     }
 
@@ -343,7 +407,8 @@ impl TrainRun {
             k += 1;
         };
         if let Some(c) = &self.left {
-            (0..c.cells()).for_each(|i| put(c.passengers()[i], c.velocity(i), c.passengers()[i] > 0.0));
+            (0..c.cells())
+                .for_each(|i| put(c.passengers()[i], c.velocity(i), c.passengers()[i] > 0.0));
         }
         if let Some(p) = &self.particles {
             for (&c, &u) in p.counts().iter().zip(p.velocities()) {
@@ -351,13 +416,16 @@ impl TrainRun {
             }
         }
         if let Some(c) = &self.right {
-            (0..c.cells()).for_each(|i| put(c.passengers()[i], c.velocity(i), c.passengers()[i] > 0.0));
+            (0..c.cells())
+                .for_each(|i| put(c.passengers()[i], c.velocity(i), c.passengers()[i] > 0.0));
         }
         ok
     }
 
     fn trains(&self) -> usize {
-        self.block.len() + self.left.as_ref().map_or(0, |c| c.cells()) + self.right.as_ref().map_or(0, |c| c.cells())
+        self.block.len()
+            + self.left.as_ref().map_or(0, |c| c.cells())
+            + self.right.as_ref().map_or(0, |c| c.cells())
     }
 }
 
@@ -370,7 +438,10 @@ impl Simulation for TrainRun {
     fn step(&mut self, rngs: &mut Streams) {
         let (rp, rc) = (&mut rngs.particles, &mut rngs.continuum);
         if self.particles.is_none() {
-            let (pl, pr) = (Self::outer(self.left_platform), Self::outer(self.right_platform));
+            let (pl, pr) = (
+                Self::outer(self.left_platform),
+                Self::outer(self.right_platform),
+            );
             let c = self.left.as_mut().expect("a pure continuum is one block");
             let t = c.step(pl, pr, rc);
             self.book_left(&t);
@@ -401,7 +472,8 @@ impl Simulation for TrainRun {
     }
 
     fn negative_events(&self) -> u64 {
-        self.left.as_ref().map_or(0, |c| c.negative_events()) + self.right.as_ref().map_or(0, |c| c.negative_events())
+        self.left.as_ref().map_or(0, |c| c.negative_events())
+            + self.right.as_ref().map_or(0, |c| c.negative_events())
     }
 }
 
@@ -410,12 +482,24 @@ mod tests {
     use super::*;
     use ar_core::system::{Layout, Scheme};
 
-    fn sys(particle: ParticleKind, continuum: ContinuumKind, cells: Range<usize>, coupling: Coupling, k: usize) -> TrainSystem {
+    fn sys(
+        particle: ParticleKind,
+        continuum: ContinuumKind,
+        cells: Range<usize>,
+        coupling: Coupling,
+        k: usize,
+    ) -> TrainSystem {
         TrainSystem {
             trains: 10,
             tau: 1.0,
-            left: Platform { passengers: 100.0, velocity: -1.0 },
-            right: Platform { passengers: 300.0, velocity: 1.0 },
+            left: Platform {
+                passengers: 100.0,
+                velocity: -1.0,
+            },
+            right: Platform {
+                passengers: 300.0,
+                velocity: 1.0,
+            },
             dt: 0.05,
             layout: Layout {
                 particle,
@@ -442,7 +526,10 @@ mod tests {
         let b = run.balance();
         let q = run.momentum_balance();
         assert!(b.discrepancy().abs() < 1e-9 * b.current, "mass {b:?}");
-        assert!(q.discrepancy().abs() < 1e-9 * (1.0 + q.boundary_in + q.boundary_out), "momentum {q:?}");
+        assert!(
+            q.discrepancy().abs() < 1e-9 * (1.0 + q.boundary_in + q.boundary_out),
+            "momentum {q:?}"
+        );
         assert!(b.left_in + b.left_out > 0.0 && b.right_in + b.right_out > 0.0);
     }
 
@@ -450,17 +537,41 @@ mod tests {
     fn books_balance_in_every_layout() {
         use ContinuumKind::{Deterministic, Stochastic};
         use ParticleKind::Trains;
-        check_books(&sys(Trains, ContinuumKind::None, 0..10, Coupling::ParticlesFirst, 1));
-        check_books(&sys(ParticleKind::None, Stochastic, 0..0, Coupling::ParticlesFirst, 1));
+        check_books(&sys(
+            Trains,
+            ContinuumKind::None,
+            0..10,
+            Coupling::ParticlesFirst,
+            1,
+        ));
+        check_books(&sys(
+            ParticleKind::None,
+            Stochastic,
+            0..0,
+            Coupling::ParticlesFirst,
+            1,
+        ));
         check_books(&sys(Trains, Stochastic, 0..5, Coupling::ParticlesFirst, 1));
-        check_books(&sys(Trains, Deterministic, 3..7, Coupling::ParticlesFirst, 1));
+        check_books(&sys(
+            Trains,
+            Deterministic,
+            3..7,
+            Coupling::ParticlesFirst,
+            1,
+        ));
         check_books(&sys(Trains, Stochastic, 3..7, Coupling::Reflux, 4));
         check_books(&sys(Trains, Deterministic, 0..5, Coupling::Reflux, 2));
     }
 
     #[test]
     fn observe_lays_out_passengers_then_velocities() {
-        let s = sys(ParticleKind::Trains, ContinuumKind::Deterministic, 2..6, Coupling::ParticlesFirst, 1);
+        let s = sys(
+            ParticleKind::Trains,
+            ContinuumKind::Deterministic,
+            2..6,
+            Coupling::ParticlesFirst,
+            1,
+        );
         let run = TrainRun::new(&s, 1, 0).unwrap();
         assert_eq!(run.observables(), 20);
         let mut out = vec![0.0; 20];

@@ -26,7 +26,11 @@ fn system(
         (_, ContinuumKind::None) => 0..cells,
         _ => a..b,
     };
-    let coupling = if reflux { Coupling::Reflux } else { Coupling::ParticlesFirst };
+    let coupling = if reflux {
+        Coupling::Reflux
+    } else {
+        Coupling::ParticlesFirst
+    };
     let fill = |r: bool| if r { Fill::Rounded } else { Fill::Poisson };
     DiffusionSystem {
         grid,

@@ -42,12 +42,18 @@ pub struct Lin {
 impl Lin {
     /// `x_slot`.
     pub fn slot(slot: usize) -> Self {
-        Self { terms: vec![(slot, 1.0)], constant: 0.0 }
+        Self {
+            terms: vec![(slot, 1.0)],
+            constant: 0.0,
+        }
     }
 
     /// The constant `c`.
     pub fn constant(c: f64) -> Self {
-        Self { terms: Vec::new(), constant: c }
+        Self {
+            terms: Vec::new(),
+            constant: c,
+        }
     }
 
     /// `self + c x_slot`.
@@ -58,7 +64,8 @@ impl Lin {
 
     /// `self + f * other`.
     pub fn plus(mut self, f: f64, other: &Lin) -> Self {
-        self.terms.extend(other.terms.iter().map(|&(s, c)| (s, f * c)));
+        self.terms
+            .extend(other.terms.iter().map(|&(s, c)| (s, f * c)));
         self.constant += f * other.constant;
         self
     }
@@ -90,7 +97,14 @@ impl StepBuilder {
         let mut mean = start_mean.to_vec();
         mean.resize(d, 0.0);
         let q = if noise { vec![0.0; d * d] } else { Vec::new() };
-        Self { n, d, a, mean, q, noise }
+        Self {
+            n,
+            d,
+            a,
+            mean,
+            q,
+            noise,
+        }
     }
 
     /// The running mean of a slot.
@@ -201,7 +215,10 @@ impl StepBuilder {
     #[track_caller]
     pub fn tridiagonal_solve(&mut self, first: usize, sub: &[f64], diag: &[f64], sup: &[f64]) {
         let m = diag.len();
-        assert!(sub.len() == m && sup.len() == m && first + m <= self.d, "tridiagonal_solve: bad block");
+        assert!(
+            sub.len() == m && sup.len() == m && first + m <= self.d,
+            "tridiagonal_solve: bad block"
+        );
         if m == 0 {
             return;
         }
@@ -262,7 +279,11 @@ impl StepBuilder {
     fn finish(self) -> (Mat<f64>, Vec<f64>, Mat<f64>) {
         let n = self.n;
         let a = Mat::from_fn(n, n, |i, j| self.a[i * n + j]);
-        let sigma = if self.noise { Mat::from_fn(n, n, |i, j| self.q[i * self.d + j]) } else { Mat::zeros(n, n) };
+        let sigma = if self.noise {
+            Mat::from_fn(n, n, |i, j| self.q[i * self.d + j])
+        } else {
+            Mat::zeros(n, n)
+        };
         (a, self.mean[..n].to_vec(), sigma)
     }
 }
@@ -301,7 +322,9 @@ impl LinearStep {
         let x = ima.partial_piv_lu().solve(&rhs);
         let mean: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
         if mean.iter().any(|v| !v.is_finite()) {
-            return Err(TheoryError::Singular { what: "I - A (stationary mean)" });
+            return Err(TheoryError::Singular {
+                what: "I - A (stationary mean)",
+            });
         }
         let mut second = StepBuilder::new(&mean, aux, true);
         record(&mut second)?;

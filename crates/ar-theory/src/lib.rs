@@ -60,6 +60,6 @@ pub mod lyapunov;
 mod stationary;
 pub mod train;
 
-pub use affine::{LinearStep, Lin, StepBuilder};
+pub use affine::{Lin, LinearStep, StepBuilder};
 pub use error::TheoryError;
 pub use stationary::{sine_mode, Stationary};

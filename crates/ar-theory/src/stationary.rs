@@ -23,10 +23,22 @@ pub struct Stationary {
 }
 
 impl Stationary {
-    pub(crate) fn new(mean: Vec<f64>, c: &Mat<f64>, residual: f64, solver: &'static str, step: Option<LinearStep>) -> Self {
+    pub(crate) fn new(
+        mean: Vec<f64>,
+        c: &Mat<f64>,
+        residual: f64,
+        solver: &'static str,
+        step: Option<LinearStep>,
+    ) -> Self {
         let m = c.nrows();
         let cov = (0..m * m).map(|k| c[(k / m, k % m)]).collect();
-        Self { mean, cov, residual, solver, step }
+        Self {
+            mean,
+            cov,
+            residual,
+            solver,
+            step,
+        }
     }
 
     /// Number of cells `M`.
@@ -75,7 +87,9 @@ impl Stationary {
     pub fn structure_factor(&self) -> Vec<f64> {
         let m = self.cells();
         let c = self.cov_mat();
-        (1..=m).map(|k| quad(c.as_ref(), &sine_mode(m, k))).collect()
+        (1..=m)
+            .map(|k| quad(c.as_ref(), &sine_mode(m, k)))
+            .collect()
     }
 
     /// Dynamic structure factor of mode `k`,
@@ -90,12 +104,18 @@ impl Stationary {
     /// # Panics
     /// If `k` is not in `1..=M`.
     #[track_caller]
-    pub fn dynamic_structure_factor(&self, k: usize, omegas: &[f64]) -> Result<Vec<f64>, TheoryError> {
+    pub fn dynamic_structure_factor(
+        &self,
+        k: usize,
+        omegas: &[f64],
+    ) -> Result<Vec<f64>, TheoryError> {
         let step = self.step_map()?;
         let m = self.cells();
         let phi = sine_mode(m, k);
         let c = self.cov_mat();
-        let cphi: Vec<f64> = (0..m).map(|i| (0..m).map(|j| c[(i, j)] * phi[j]).sum()).collect();
+        let cphi: Vec<f64> = (0..m)
+            .map(|i| (0..m).map(|j| c[(i, j)] * phi[j]).sum())
+            .collect();
         let s0 = quad(c.as_ref(), &phi);
         omegas
             .iter()
@@ -136,10 +156,14 @@ impl Stationary {
 /// (orthonormal for `k = 1..=M`).
 pub fn sine_mode(m: usize, k: usize) -> Vec<f64> {
     let f = (2.0 / (m as f64 + 1.0)).sqrt();
-    (0..m).map(|i| f * (std::f64::consts::PI * k as f64 * (i + 1) as f64 / (m as f64 + 1.0)).sin()).collect()
+    (0..m)
+        .map(|i| f * (std::f64::consts::PI * k as f64 * (i + 1) as f64 / (m as f64 + 1.0)).sin())
+        .collect()
 }
 
 fn quad(c: MatRef<'_, f64>, phi: &[f64]) -> f64 {
     let m = phi.len();
-    (0..m).map(|i| phi[i] * (0..m).map(|j| c[(i, j)] * phi[j]).sum::<f64>()).sum()
+    (0..m)
+        .map(|i| phi[i] * (0..m).map(|j| c[(i, j)] * phi[j]).sum::<f64>())
+        .sum()
 }

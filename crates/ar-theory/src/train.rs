@@ -84,9 +84,14 @@ pub fn mean_state(sys: &TrainSystem) -> (Vec<f64>, Vec<f64>) {
     let m = sys.trains;
     let (l, r) = (sys.left, sys.right);
     let line = |a: f64, b: f64| -> Vec<f64> {
-        (0..m).map(|i| a + (i + 1) as f64 / (m + 1) as f64 * (b - a)).collect()
+        (0..m)
+            .map(|i| a + (i + 1) as f64 / (m + 1) as f64 * (b - a))
+            .collect()
     };
-    (line(l.passengers, r.passengers), line(l.passengers * l.velocity, r.passengers * r.velocity))
+    (
+        line(l.passengers, r.passengers),
+        line(l.passengers * l.velocity, r.passengers * r.velocity),
+    )
 }
 
 /// The faces of the half-noise stand-in of a particle/deterministic hybrid: the faces of
@@ -94,17 +99,27 @@ pub fn mean_state(sys: &TrainSystem) -> (Vec<f64>, Vec<f64>) {
 /// `0..I` the faces `0..=I`, i.e. `noisy_faces = I + 1`).
 pub fn half_noise_faces(sys: &TrainSystem) -> Vec<bool> {
     let r = &sys.layout.particle_cells;
-    (0..=sys.trains).map(|f| f >= r.start && f <= r.end).collect()
+    (0..=sys.trains)
+        .map(|f| f >= r.start && f <= r.end)
+        .collect()
 }
 
 /// The noisy faces of a system's continuum (`Layout::face_is_noisy`).
 pub fn layout_faces(sys: &TrainSystem) -> Vec<bool> {
-    (0..=sys.trains).map(|f| sys.layout.face_is_noisy(f)).collect()
+    (0..=sys.trains)
+        .map(|f| sys.layout.face_is_noisy(f))
+        .collect()
 }
 
 /// `B = sum over channels on the faces with `faces[f]` of `w nbar_a e e^T` (see the module
 /// page), with `w = r` (continuous) or `r dt` (one explicit step).
-fn channel_noise(sys: &TrainSystem, nbar: &[f64], vbar: &[f64], faces: &[bool], w: f64) -> Mat<f64> {
+fn channel_noise(
+    sys: &TrainSystem,
+    nbar: &[f64],
+    vbar: &[f64],
+    faces: &[bool],
+    w: f64,
+) -> Mat<f64> {
     let m = sys.trains;
     let mut b = Mat::<f64>::zeros(2 * m, 2 * m);
     let plat = |f: usize| if f == 0 { sys.left } else { sys.right };
@@ -150,7 +165,9 @@ fn laplacian_eigen(m: usize) -> Result<(Mat<f64>, Vec<f64>), TrainTheoryError> {
             0.0
         }
     });
-    let evd = lap.self_adjoint_eigen(Side::Lower).map_err(TrainTheoryError::Eigen)?;
+    let evd = lap
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(TrainTheoryError::Eigen)?;
     let s = evd.S().column_vector();
     let mu = (0..m).map(|k| s[k]).collect();
     Ok((evd.U().to_owned(), mu))
@@ -178,7 +195,13 @@ fn solve_blockdiag(
 ) -> (Mat<f64>, f64) {
     let m = q.nrows();
     // Block-diagonal eigenvector matrix of the 2M state.
-    let qq = Mat::from_fn(2 * m, 2 * m, |i, j| if (i < m) == (j < m) { q[(i % m, j % m)] } else { 0.0 });
+    let qq = Mat::from_fn(2 * m, 2 * m, |i, j| {
+        if (i < m) == (j < m) {
+            q[(i % m, j % m)]
+        } else {
+            0.0
+        }
+    });
     let mu = |k: usize| eig_a[k % m];
     let bt = qq.transpose() * b * &qq;
     let ct = Mat::from_fn(2 * m, 2 * m, |k, l| bt[(k, l)] / denom(mu(k), mu(l)));
@@ -222,7 +245,15 @@ fn moments(
         s
     });
     let cov_n = Mat::from_fn(m, m, |i, j| c[(i, j)]);
-    Ok(TrainMoments { kind, mean_n: nbar, mean_v: vbar, cov_n, cov_v, cov_state: c, residual })
+    Ok(TrainMoments {
+        kind,
+        mean_n: nbar,
+        mean_v: vbar,
+        cov_n,
+        cov_v,
+        cov_state: c,
+        residual,
+    })
 }
 
 /// (a) Linear-noise theory of the event-driven particle system (continuous time):
@@ -237,12 +268,26 @@ pub fn linear_noise(sys: &TrainSystem) -> Result<TrainMoments, TrainTheoryError>
     let m = sys.trains;
     let r = sys.rate();
     let (nbar, pbar) = mean_state(sys);
-    let vbar: Vec<f64> = (0..m).map(|i| if nbar[i] > 0.0 { pbar[i] / nbar[i] } else { 0.0 }).collect();
+    let vbar: Vec<f64> = (0..m)
+        .map(|i| {
+            if nbar[i] > 0.0 {
+                pbar[i] / nbar[i]
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let b = channel_noise(sys, &nbar, &vbar, &vec![true; m + 1], r);
     let (q, lam) = laplacian_eigen(m)?;
     let eig_a: Vec<f64> = lam.iter().map(|l| r * l).collect();
     let a = drift(m, |i, j| r * lap(i, j));
-    let (c, res) = solve_blockdiag(&q, &eig_a, &b, |x, y| -(x + y), |c| &a * c + c * a.transpose() + &b);
+    let (c, res) = solve_blockdiag(
+        &q,
+        &eig_a,
+        &b,
+        |x, y| -(x + y),
+        |c| &a * c + c * a.transpose() + &b,
+    );
     moments(TrainTheoryKind::LinearNoise, nbar, &pbar, c, res)
 }
 
@@ -259,18 +304,35 @@ pub fn linear_noise(sys: &TrainSystem) -> Result<TrainMoments, TrainTheoryError>
 /// # Panics
 /// If `faces.len() != M + 1`.
 #[track_caller]
-pub fn discrete_continuum(sys: &TrainSystem, faces: &[bool]) -> Result<TrainMoments, TrainTheoryError> {
+pub fn discrete_continuum(
+    sys: &TrainSystem,
+    faces: &[bool],
+) -> Result<TrainMoments, TrainTheoryError> {
     sys.validate()?;
     let m = sys.trains;
     assert_eq!(faces.len(), m + 1, "one flag per face");
     let rdt = sys.rate() * sys.continuum_dt();
     let (nbar, pbar) = mean_state(sys);
-    let vbar: Vec<f64> = (0..m).map(|i| if nbar[i] > 0.0 { pbar[i] / nbar[i] } else { 0.0 }).collect();
+    let vbar: Vec<f64> = (0..m)
+        .map(|i| {
+            if nbar[i] > 0.0 {
+                pbar[i] / nbar[i]
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let s = channel_noise(sys, &nbar, &vbar, faces, rdt);
     let (q, lam) = laplacian_eigen(m)?;
     let eig_a: Vec<f64> = lam.iter().map(|l| 1.0 + rdt * l).collect();
     let a = drift(m, |i, j| if i == j { 1.0 } else { 0.0 } + rdt * lap(i, j));
-    let (c, res) = solve_blockdiag(&q, &eig_a, &s, |x, y| 1.0 - x * y, |c| &a * c * a.transpose() + &s - c);
+    let (c, res) = solve_blockdiag(
+        &q,
+        &eig_a,
+        &s,
+        |x, y| 1.0 - x * y,
+        |c| &a * c * a.transpose() + &s - c,
+    );
     moments(TrainTheoryKind::DiscreteContinuum, nbar, &pbar, c, res)
 }
 
@@ -316,7 +378,13 @@ fn lap(i: usize, j: usize) -> f64 {
 
 /// The `2M x 2M` block-diagonal matrix with `f` on both blocks.
 fn drift(m: usize, f: impl Fn(usize, usize) -> f64) -> Mat<f64> {
-    Mat::from_fn(2 * m, 2 * m, |i, j| if (i < m) == (j < m) { f(i % m, j % m) } else { 0.0 })
+    Mat::from_fn(2 * m, 2 * m, |i, j| {
+        if (i < m) == (j < m) {
+            f(i % m, j % m)
+        } else {
+            0.0
+        }
+    })
 }
 
 #[cfg(test)]
@@ -329,8 +397,14 @@ mod tests {
         TrainSystem {
             trains: m,
             tau: 1.0,
-            left: Platform { passengers: nl, velocity: vl },
-            right: Platform { passengers: nr, velocity: vr },
+            left: Platform {
+                passengers: nl,
+                velocity: vl,
+            },
+            right: Platform {
+                passengers: nr,
+                velocity: vr,
+            },
             dt: 0.025,
             layout: Layout {
                 particle: ParticleKind::Trains,
@@ -357,7 +431,10 @@ mod tests {
         let scale = exact[(m / 2, m / 2)];
         for i in 0..m {
             for j in 0..m {
-                assert!((t.cov_v[(i, j)] - exact[(i, j)]).abs() < 1e-10 * scale, "({i},{j})");
+                assert!(
+                    (t.cov_v[(i, j)] - exact[(i, j)]).abs() < 1e-10 * scale,
+                    "({i},{j})"
+                );
             }
             // Uniform density: product-Poisson passengers.
             for j in 0..m {

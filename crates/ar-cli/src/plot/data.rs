@@ -25,7 +25,12 @@ impl Table {
         for (k, l) in lines.enumerate() {
             let r: Vec<String> = l.split(',').map(|s| s.trim().to_string()).collect();
             if r.len() != header.len() {
-                bail!("row {} has {} fields, the header {}", k + 2, r.len(), header.len());
+                bail!(
+                    "row {} has {} fields, the header {}",
+                    k + 2,
+                    r.len(),
+                    header.len()
+                );
             }
             rows.push(r);
         }
@@ -37,7 +42,8 @@ impl Table {
     /// # Errors
     /// A read failure or a malformed file.
     pub fn read(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         Self::parse(&text).with_context(|| format!("parsing {}", path.display()))
     }
 
@@ -60,7 +66,12 @@ impl Table {
     /// or `None` if there is no such column.
     pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
         let k = self.header.iter().position(|h| h == name)?;
-        Some(self.rows.iter().map(|r| r[k].parse().unwrap_or(f64::NAN)).collect())
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r[k].parse().unwrap_or(f64::NAN))
+                .collect(),
+        )
     }
 
     /// A column as text, or `None` if there is no such column.
@@ -75,17 +86,27 @@ impl Table {
 /// # Errors
 /// A read failure, a non-number or a non-square shape.
 pub fn read_matrix(path: &Path) -> anyhow::Result<(usize, Vec<f64>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut data = Vec::new();
     let mut n = 0;
     for l in text.lines().filter(|l| !l.trim().is_empty()) {
         for f in l.split(',') {
-            data.push(f.trim().parse::<f64>().with_context(|| format!("{}: not a number: {f:?}", path.display()))?);
+            data.push(
+                f.trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("{}: not a number: {f:?}", path.display()))?,
+            );
         }
         n += 1;
     }
     if n * n != data.len() {
-        bail!("{}: {} values in {} rows is not a square matrix", path.display(), data.len(), n);
+        bail!(
+            "{}: {} values in {} rows is not a square matrix",
+            path.display(),
+            data.len(),
+            n
+        );
     }
     Ok((n, data))
 }

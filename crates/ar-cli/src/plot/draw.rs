@@ -25,7 +25,9 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSansMono.ttf");
 /// If the embedded font cannot be parsed (it always can: this is a build-time asset).
 pub fn setup_font() -> anyhow::Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
+    });
     if ok {
         Ok(())
     } else {
@@ -76,8 +78,21 @@ pub struct Series {
 
 impl Series {
     /// A series without errors.
-    pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, style: Style, color: RGBColor) -> Self {
-        Self { label: Some(label.into()), x, y, err: None, style, color }
+    pub fn new(
+        label: impl Into<String>,
+        x: Vec<f64>,
+        y: Vec<f64>,
+        style: Style,
+        color: RGBColor,
+    ) -> Self {
+        Self {
+            label: Some(label.into()),
+            x,
+            y,
+            err: None,
+            style,
+            color,
+        }
     }
 
     /// The same series with error bars.
@@ -87,7 +102,12 @@ impl Series {
     }
 
     fn points(&self) -> Vec<(f64, f64)> {
-        self.x.iter().zip(&self.y).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).collect()
+        self.x
+            .iter()
+            .zip(&self.y)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| (*x, *y))
+            .collect()
     }
 
     /// The y extent including error bars.
@@ -98,7 +118,12 @@ impl Series {
             if !y.is_finite() {
                 continue;
             }
-            let e = self.err.as_ref().map(|e| e[i]).filter(|e| e.is_finite()).unwrap_or(0.0);
+            let e = self
+                .err
+                .as_ref()
+                .map(|e| e[i])
+                .filter(|e| e.is_finite())
+                .unwrap_or(0.0);
             lo = lo.min(y - e);
             hi = hi.max(y + e);
         }
@@ -169,7 +194,12 @@ const LEGEND_ROW_H: u32 = 22;
 impl Figure {
     /// A figure of `panels`, `cols` per row, 640 x 480 pixels each.
     pub fn new(title: Option<String>, cols: usize, panels: Vec<Panel>) -> Self {
-        Self { title, panels, cols: cols.max(1), panel_size: (640, 480) }
+        Self {
+            title,
+            panels,
+            cols: cols.max(1),
+            panel_size: (640, 480),
+        }
     }
 
     /// Total size in pixels.
@@ -211,9 +241,11 @@ impl Figure {
         {
             let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
             self.draw_on(&root)?;
-            root.present().map_err(|e| anyhow!("png {}: {e}", tmp.display()))?;
+            root.present()
+                .map_err(|e| anyhow!("png {}: {e}", tmp.display()))?;
         }
-        std::fs::rename(&tmp, &png_path).with_context(|| format!("renaming into {}", png_path.display()))?;
+        std::fs::rename(&tmp, &png_path)
+            .with_context(|| format!("renaming into {}", png_path.display()))?;
         Ok([png_path, svg_path])
     }
 
@@ -246,7 +278,11 @@ pub fn tick(v: f64) -> String {
     } else {
         let s = format!("{v:.4}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" { "0".into() } else { s.to_string() }
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
     }
 }
 
@@ -264,8 +300,14 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
 
 fn xy_ranges(p: &XyPanel) -> ((f64, f64), (f64, f64)) {
     let x = p.x_range.unwrap_or_else(|| {
-        let xs = p.series.iter().flat_map(|s| s.x.iter().copied()).filter(|v| v.is_finite());
-        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let xs = p
+            .series
+            .iter()
+            .flat_map(|s| s.x.iter().copied())
+            .filter(|v| v.is_finite());
+        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
         padded(lo, hi, 0.04)
     });
     let y = p.y_range.unwrap_or_else(|| {
@@ -285,8 +327,11 @@ fn xy_ranges(p: &XyPanel) -> ((f64, f64), (f64, f64)) {
 
 /// Legend entries, wrapped into rows that fit `width` pixels.
 fn legend_rows(p: &XyPanel, width: u32) -> Vec<Vec<(String, Option<Style>, RGBColor)>> {
-    let mut entries: Vec<(String, Option<Style>, RGBColor)> =
-        p.series.iter().filter_map(|s| s.label.clone().map(|l| (l, Some(s.style), s.color))).collect();
+    let mut entries: Vec<(String, Option<Style>, RGBColor)> = p
+        .series
+        .iter()
+        .filter_map(|s| s.label.clone().map(|l| (l, Some(s.style), s.color)))
+        .collect();
     for (_, l) in &p.hlines {
         if let Some(l) = l {
             entries.push((l.clone(), Some(Style::Line), C_REFERENCE));
@@ -309,7 +354,10 @@ fn legend_rows(p: &XyPanel, width: u32) -> Vec<Vec<(String, Option<Style>, RGBCo
     rows
 }
 
-fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_xy<DB: DrawingBackend>(
+    p: &XyPanel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (w, h) = area.dim_in_pixel();
     let legend = legend_rows(p, w);
     let legend_h = legend.len() as u32 * LEGEND_ROW_H + 6;
@@ -333,10 +381,18 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
         .y_label_formatter(&|v| tick(*v))
         .draw()?;
     for (y, _) in &p.hlines {
-        chart.draw_series(LineSeries::new([(x0, *y), (x1, *y)], C_REFERENCE.stroke_width(2)))?;
+        chart.draw_series(LineSeries::new(
+            [(x0, *y), (x1, *y)],
+            C_REFERENCE.stroke_width(2),
+        ))?;
     }
     for x in &p.vlines {
-        chart.draw_series(DashedLineSeries::new([(*x, y0), (*x, y1)], 8, 6, BLACK.stroke_width(2)))?;
+        chart.draw_series(DashedLineSeries::new(
+            [(*x, y0), (*x, y1)],
+            8,
+            6,
+            BLACK.stroke_width(2),
+        ))?;
     }
     for s in &p.series {
         let pts = s.points();
@@ -349,7 +405,10 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
             }
             Style::Points | Style::PointsLine => {
                 if s.style == Style::PointsLine {
-                    chart.draw_series(LineSeries::new(pts.clone(), s.color.mix(0.5).stroke_width(1)))?;
+                    chart.draw_series(LineSeries::new(
+                        pts.clone(),
+                        s.color.mix(0.5).stroke_width(1),
+                    ))?;
                 }
                 if let Some(err) = &s.err {
                     let bars = s.x.iter().zip(&s.y).zip(err).filter(|((x, y), e)| {
@@ -359,19 +418,28 @@ fn draw_xy<DB: DrawingBackend>(p: &XyPanel, area: &DrawingArea<DB, Shift>) -> Re
                     chart.draw_series(bars.flat_map(|((x, y), e)| {
                         let (lo, hi) = (y - e, y + e);
                         [
-                            EmptyElement::at((*x, lo)) + PathElement::new(vec![(-4, 0), (4, 0)], style),
-                            EmptyElement::at((*x, hi)) + PathElement::new(vec![(-4, 0), (4, 0)], style),
+                            EmptyElement::at((*x, lo))
+                                + PathElement::new(vec![(-4, 0), (4, 0)], style),
+                            EmptyElement::at((*x, hi))
+                                + PathElement::new(vec![(-4, 0), (4, 0)], style),
                         ]
                     }))?;
                     chart.draw_series(
                         s.x.iter()
                             .zip(&s.y)
                             .zip(err)
-                            .filter(|((x, y), e)| x.is_finite() && y.is_finite() && e.is_finite() && **e > 0.0)
-                            .map(|((x, y), e)| PathElement::new(vec![(*x, y - e), (*x, y + e)], style)),
+                            .filter(|((x, y), e)| {
+                                x.is_finite() && y.is_finite() && e.is_finite() && **e > 0.0
+                            })
+                            .map(|((x, y), e)| {
+                                PathElement::new(vec![(*x, y - e), (*x, y + e)], style)
+                            }),
                     )?;
                 }
-                chart.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, s.color.filled())))?;
+                chart.draw_series(
+                    pts.iter()
+                        .map(|&(x, y)| Circle::new((x, y), 4, s.color.filled())),
+                )?;
             }
         }
     }
@@ -389,18 +457,36 @@ fn draw_legend<DB: DrawingBackend>(
         for (label, style, color) in row {
             let c = *color;
             match style {
-                Some(Style::Line) => area.draw(&PathElement::new(vec![(x, y), (x + 30, y)], c.stroke_width(2)))?,
+                Some(Style::Line) => area.draw(&PathElement::new(
+                    vec![(x, y), (x + 30, y)],
+                    c.stroke_width(2),
+                ))?,
                 Some(Style::Dashed) => {
-                    area.draw(&PathElement::new(vec![(x, y), (x + 11, y)], c.stroke_width(2)))?;
-                    area.draw(&PathElement::new(vec![(x + 19, y), (x + 30, y)], c.stroke_width(2)))?;
+                    area.draw(&PathElement::new(
+                        vec![(x, y), (x + 11, y)],
+                        c.stroke_width(2),
+                    ))?;
+                    area.draw(&PathElement::new(
+                        vec![(x + 19, y), (x + 30, y)],
+                        c.stroke_width(2),
+                    ))?;
                 }
                 Some(Style::Points) | Some(Style::PointsLine) => {
-                    area.draw(&PathElement::new(vec![(x + 15, y - 7), (x + 15, y + 7)], c.stroke_width(1)))?;
+                    area.draw(&PathElement::new(
+                        vec![(x + 15, y - 7), (x + 15, y + 7)],
+                        c.stroke_width(1),
+                    ))?;
                     area.draw(&Circle::new((x + 15, y), 4, c.filled()))?;
                 }
                 None => {
-                    area.draw(&PathElement::new(vec![(x + 15, y - 9), (x + 15, y - 3)], c.stroke_width(2)))?;
-                    area.draw(&PathElement::new(vec![(x + 15, y + 3), (x + 15, y + 9)], c.stroke_width(2)))?;
+                    area.draw(&PathElement::new(
+                        vec![(x + 15, y - 9), (x + 15, y - 3)],
+                        c.stroke_width(2),
+                    ))?;
+                    area.draw(&PathElement::new(
+                        vec![(x + 15, y + 3), (x + 15, y + 9)],
+                        c.stroke_width(2),
+                    ))?;
                 }
             }
             area.draw(&Text::new(label.clone(), (x + 38, y), text.clone()))?;
@@ -412,17 +498,32 @@ fn draw_legend<DB: DrawingBackend>(
 
 /// The diverging colour of `t` in `[-1, 1]`: blue, white, red.
 pub fn diverging(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(-1.0, 1.0) } else { 0.0 };
-    let (end, s) = if t < 0.0 { ((49.0, 84.0, 170.0), -t) } else { ((180.0, 20.0, 40.0), t) };
+    let t = if t.is_finite() {
+        t.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let (end, s) = if t < 0.0 {
+        ((49.0, 84.0, 170.0), -t)
+    } else {
+        ((180.0, 20.0, 40.0), t)
+    };
     let mix = |a: f64, b: f64| (a + (b - a) * s).round() as u8;
     RGBColor(mix(255.0, end.0), mix(255.0, end.1), mix(255.0, end.2))
 }
 
-fn draw_heat<DB: DrawingBackend>(p: &HeatPanel, area: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_heat<DB: DrawingBackend>(
+    p: &HeatPanel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (w, _) = area.dim_in_pixel();
     let (main, bar) = area.split_horizontally(w.saturating_sub(120));
     let n = p.n.max(1);
-    let vmax = p.data.iter().filter(|v| v.is_finite()).fold(0.0f64, |a, v| a.max(v.abs()));
+    let vmax = p
+        .data
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
     let vmax = if vmax > 0.0 { vmax } else { 1.0 };
     let top = n as f64 + 0.5;
     // Row i (1-based) is drawn at y = -i, so row 1 is at the top and ticks read 5, 10, ...
@@ -446,7 +547,10 @@ fn draw_heat<DB: DrawingBackend>(p: &HeatPanel, area: &DrawingArea<DB, Shift>) -
         (0..n).map(move |j| {
             let v = p.data.get(i * n + j).copied().unwrap_or(f64::NAN);
             let (x, y) = ((j + 1) as f64, -((i + 1) as f64));
-            Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], diverging(v / vmax).filled())
+            Rectangle::new(
+                [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)],
+                diverging(v / vmax).filled(),
+            )
         })
     }))?;
     let mut cb = ChartBuilder::on(&bar)
@@ -466,7 +570,10 @@ fn draw_heat<DB: DrawingBackend>(p: &HeatPanel, area: &DrawingArea<DB, Shift>) -
     cb.draw_series((0..steps).map(|k| {
         let a = -vmax + 2.0 * vmax * k as f64 / steps as f64;
         let b = a + 2.0 * vmax / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], diverging((a + b) / 2.0 / vmax).filled())
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            diverging((a + b) / 2.0 / vmax).filled(),
+        )
     }))?;
     Ok(())
 }

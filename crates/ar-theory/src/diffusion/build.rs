@@ -29,11 +29,23 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
         noise: 2.0 * sys.diffusion * sys.continuum_dt() / dx,
         noisy: &noisy,
     };
-    let rho_l = ContinuumEdge::Density { g: Lin::constant(sys.left_density), register: None };
-    let rho_r = ContinuumEdge::Density { g: Lin::constant(sys.right_density), register: None };
+    let rho_l = ContinuumEdge::Density {
+        g: Lin::constant(sys.left_density),
+        register: None,
+    };
+    let rho_r = ContinuumEdge::Density {
+        g: Lin::constant(sys.right_density),
+        register: None,
+    };
     let lam_p = sys.lambda();
-    let res_l = ParticleEdge::Reservoir { g: sys.left_density, fill: l.reservoir };
-    let res_r = ParticleEdge::Reservoir { g: sys.right_density, fill: l.reservoir };
+    let res_l = ParticleEdge::Reservoir {
+        g: sys.left_density,
+        fill: l.reservoir,
+    };
+    let res_r = ParticleEdge::Reservoir {
+        g: sys.right_density,
+        fill: l.reservoir,
+    };
     if l.particle == ParticleKind::None {
         cont.record(b, 0..m, &rho_l, &rho_r);
         return;
@@ -44,16 +56,43 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
     }
     let (ps, pe) = (l.particle_cells.start, l.particle_cells.end);
     let [lb, rb] = l.continuum_blocks(m);
-    let handshake = |g: Lin, register: usize| ParticleEdge::Handshake { g, fill: l.handshake, register: slot(register), rounded };
+    let handshake = |g: Lin, register: usize| ParticleEdge::Handshake {
+        g,
+        fill: l.handshake,
+        register: slot(register),
+        rounded,
+    };
     match l.coupling {
         Coupling::ParticlesFirst => {
             // 1.-2. handshake from the continuum at the start of the step, particles step.
-            let pl = if ps == 0 { res_l.clone() } else { handshake(Lin::slot(ps - 1), P_LEFT) };
-            let pr = if pe == m { res_r.clone() } else { handshake(Lin::slot(pe), P_RIGHT) };
+            let pl = if ps == 0 {
+                res_l.clone()
+            } else {
+                handshake(Lin::slot(ps - 1), P_LEFT)
+            };
+            let pr = if pe == m {
+                res_r.clone()
+            } else {
+                handshake(Lin::slot(pe), P_RIGHT)
+            };
             lattice_step(b, ps..pe, lam_p, dx, &pl, &pr);
             // 3. the continuum blocks with the particle transfer at the interface.
-            cont.record(b, lb, &rho_l, &ContinuumEdge::Transfer { t: Lin::slot(slot(P_LEFT)) });
-            cont.record(b, rb, &ContinuumEdge::Transfer { t: Lin::slot(slot(P_RIGHT)) }, &rho_r);
+            cont.record(
+                b,
+                lb,
+                &rho_l,
+                &ContinuumEdge::Transfer {
+                    t: Lin::slot(slot(P_LEFT)),
+                },
+            );
+            cont.record(
+                b,
+                rb,
+                &ContinuumEdge::Transfer {
+                    t: Lin::slot(slot(P_RIGHT)),
+                },
+                &rho_r,
+            );
         }
         Coupling::Reflux => {
             // Keep the old handshake-cell densities for the interpolation.
@@ -67,11 +106,17 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
             b.update(&rows);
             // 1. provisional continuum step, ghost = adjacent particle cell at the start.
             if ps > 0 {
-                let ghost = ContinuumEdge::Density { g: Lin::slot(ps), register: Some(slot(T_LEFT)) };
+                let ghost = ContinuumEdge::Density {
+                    g: Lin::slot(ps),
+                    register: Some(slot(T_LEFT)),
+                };
                 cont.record(b, lb, &rho_l, &ghost);
             }
             if pe < m {
-                let ghost = ContinuumEdge::Density { g: Lin::slot(pe - 1), register: Some(slot(T_RIGHT)) };
+                let ghost = ContinuumEdge::Density {
+                    g: Lin::slot(pe - 1),
+                    register: Some(slot(T_RIGHT)),
+                };
                 cont.record(b, rb, &ghost, &rho_r);
             }
             // 2. K particle substeps, handshake interpolated in time.
@@ -81,12 +126,18 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
                 let pl = if ps == 0 {
                     res_l.clone()
                 } else {
-                    handshake(Lin::default().with(slot(OLD_LEFT), 1.0 - t).with(ps - 1, t), P_LEFT)
+                    handshake(
+                        Lin::default().with(slot(OLD_LEFT), 1.0 - t).with(ps - 1, t),
+                        P_LEFT,
+                    )
                 };
                 let pr = if pe == m {
                     res_r.clone()
                 } else {
-                    handshake(Lin::default().with(slot(OLD_RIGHT), 1.0 - t).with(pe, t), P_RIGHT)
+                    handshake(
+                        Lin::default().with(slot(OLD_RIGHT), 1.0 - t).with(pe, t),
+                        P_RIGHT,
+                    )
                 };
                 lattice_step(b, ps..pe, lam_p, dx, &pl, &pr);
             }
@@ -94,10 +145,20 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
             let mut rows = Vec::new();
             let inv = 1.0 / dx;
             if ps > 0 {
-                rows.push((ps - 1, Lin::slot(ps - 1).with(slot(P_LEFT), inv).with(slot(T_LEFT), -inv)));
+                rows.push((
+                    ps - 1,
+                    Lin::slot(ps - 1)
+                        .with(slot(P_LEFT), inv)
+                        .with(slot(T_LEFT), -inv),
+                ));
             }
             if pe < m {
-                rows.push((pe, Lin::slot(pe).with(slot(P_RIGHT), inv).with(slot(T_RIGHT), -inv)));
+                rows.push((
+                    pe,
+                    Lin::slot(pe)
+                        .with(slot(P_RIGHT), inv)
+                        .with(slot(T_RIGHT), -inv),
+                ));
             }
             b.update(&rows);
         }

@@ -58,7 +58,15 @@ fn moments(x: f64, u0: f64, u1: f64, sigma: f64) -> (f64, f64) {
 }
 
 /// Cell means of the stationary intensity with `p` fine intervals per cell.
-fn cell_means(cells: usize, dx: f64, sigma: f64, band: f64, rho_l: f64, rho_r: f64, p: usize) -> Vec<f64> {
+fn cell_means(
+    cells: usize,
+    dx: f64,
+    sigma: f64,
+    band: f64,
+    rho_l: f64,
+    rho_r: f64,
+    p: usize,
+) -> Vec<f64> {
     let h = dx / p as f64;
     let nn = cells * p + 1; // nodes 0..=cells*p
     let len = cells as f64 * dx;
@@ -98,7 +106,8 @@ fn cell_means(cells: usize, dx: f64, sigma: f64, band: f64, rho_l: f64, rho_r: f
             }
             band_m[i * bw + (j + w - i)] = f64::from(u8::from(i == j)) - wij;
         }
-        f[i] = rho_l * moments(x, -band, 0.0, sigma).0 + rho_r * moments(x, len, len + band, sigma).0;
+        f[i] =
+            rho_l * moments(x, -band, 0.0, sigma).0 + rho_r * moments(x, len, len + band, sigma).0;
     }
     // Banded LU without pivoting (I - W is diagonally dominant: the row sums of W are < 1).
     for c in 0..nn {
@@ -147,9 +156,21 @@ pub(crate) fn gaussian_means(
     let p = ((dx * points_per_sigma / sigma).ceil() as usize).max(2);
     let coarse = cell_means(cells, dx, sigma, band, rho_l, rho_r, p);
     let fine = cell_means(cells, dx, sigma, band, rho_l, rho_r, 2 * p);
-    let scale = fine.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(f64::MIN_POSITIVE);
-    let err = coarse.iter().zip(&fine).fold(0.0f64, |a, (c, f)| a.max((f - c).abs())) / 3.0 / scale;
-    let mean = coarse.iter().zip(&fine).map(|(c, f)| (4.0 * f - c) / 3.0).collect();
+    let scale = fine
+        .iter()
+        .fold(0.0f64, |a, &b| a.max(b.abs()))
+        .max(f64::MIN_POSITIVE);
+    let err = coarse
+        .iter()
+        .zip(&fine)
+        .fold(0.0f64, |a, (c, f)| a.max((f - c).abs()))
+        / 3.0
+        / scale;
+    let mean = coarse
+        .iter()
+        .zip(&fine)
+        .map(|(c, f)| (4.0 * f - c) / 3.0)
+        .collect();
     (mean, err)
 }
 
@@ -182,7 +203,11 @@ mod tests {
         let (dx, sigma) = (0.05, 0.05 * (0.05f64).sqrt());
         let (m8, e8) = gaussian_means(20, dx, sigma, 1000.0, 0.0, 8.0);
         let (m16, _) = gaussian_means(20, dx, sigma, 1000.0, 0.0, 16.0);
-        let diff = m8.iter().zip(&m16).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / 1000.0;
+        let diff = m8
+            .iter()
+            .zip(&m16)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+            / 1000.0;
         assert!(diff < 1e-6, "extrapolated answers differ by {diff}");
         assert!(e8 < 1e-3, "{e8}");
         // Monotone decreasing, antisymmetric about the middle (rho_L + rho_R = 1000).
@@ -194,6 +219,10 @@ mod tests {
         }
         // Not the finite-difference line: the boundary layer moves the first cell.
         let linear0 = 1000.0 * (1.0 - 1.0 / 21.0);
-        assert!((m8[0] - linear0).abs() > 1e-3 * 1000.0, "{} vs {linear0}", m8[0]);
+        assert!(
+            (m8[0] - linear0).abs() > 1e-3 * 1000.0,
+            "{} vs {linear0}",
+            m8[0]
+        );
     }
 }

@@ -46,7 +46,10 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Self { rounded_handshake: RoundedHandshake::Uniform, points_per_sigma: 8.0 }
+        Self {
+            rounded_handshake: RoundedHandshake::Uniform,
+            points_per_sigma: 8.0,
+        }
     }
 }
 
@@ -94,7 +97,13 @@ pub fn diffusion_with(sys: &DiffusionSystem, opts: &Options) -> Result<Stationar
         Ok(())
     })?;
     let sol = step.covariance()?;
-    Ok(Stationary::new(step.mean.clone(), &sol.c, sol.residual, sol.solver, Some(step)))
+    Ok(Stationary::new(
+        step.mean.clone(),
+        &sol.c,
+        sol.residual,
+        sol.solver,
+        Some(step),
+    ))
 }
 
 fn gaussian_walkers(sys: &DiffusionSystem, opts: &Options) -> Result<Stationary, TheoryError> {
@@ -108,10 +117,26 @@ fn gaussian_walkers(sys: &DiffusionSystem, opts: &Options) -> Result<Stationary,
     let m = sys.grid.cells;
     let dx = sys.grid.dx();
     let sigma = (2.0 * sys.diffusion * sys.dt).sqrt();
-    let (mean, err) =
-        gaussian::gaussian_means(m, dx, sigma, sys.left_density, sys.right_density, opts.points_per_sigma);
-    let c = Mat::from_fn(m, m, |i, j| if i == j { mean[i].max(0.0) / dx } else { 0.0 });
-    Ok(Stationary::new(mean, &c, err, "gaussian-integral-equation", None))
+    let (mean, err) = gaussian::gaussian_means(
+        m,
+        dx,
+        sigma,
+        sys.left_density,
+        sys.right_density,
+        opts.points_per_sigma,
+    );
+    let c = Mat::from_fn(
+        m,
+        m,
+        |i, j| if i == j { mean[i].max(0.0) / dx } else { 0.0 },
+    );
+    Ok(Stationary::new(
+        mean,
+        &c,
+        err,
+        "gaussian-integral-equation",
+        None,
+    ))
 }
 
 #[cfg(test)]

@@ -25,7 +25,12 @@ pub(crate) enum ParticleEdge {
     Reservoir { g: f64, fill: Fill },
     /// A handshake cell of density `g` (an expression of the slots) next to a continuum
     /// block; the net transfer into that block is added to slot `register`.
-    Handshake { g: Lin, fill: Fill, register: usize, rounded: RoundedHandshake },
+    Handshake {
+        g: Lin,
+        fill: Fill,
+        register: usize,
+        rounded: RoundedHandshake,
+    },
 }
 
 impl ParticleEdge {
@@ -86,8 +91,16 @@ pub(crate) fn lattice_step(
     for i in s..e {
         let mut r = Lin::slot(i);
         r.terms[0].1 = 1.0 - 2.0 * lambda;
-        r = if i > s { r.with(i - 1, lambda) } else { r.plus(lambda, &gl) };
-        r = if i + 1 < e { r.with(i + 1, lambda) } else { r.plus(lambda, &gr) };
+        r = if i > s {
+            r.with(i - 1, lambda)
+        } else {
+            r.plus(lambda, &gl)
+        };
+        r = if i + 1 < e {
+            r.with(i + 1, lambda)
+        } else {
+            r.plus(lambda, &gr)
+        };
         rows.push((i, r));
     }
     // Registers: left P += L_s - E_L, right P += R_{e-1} - E_R (mass).
@@ -95,7 +108,12 @@ pub(crate) fn lattice_step(
         rows.push((p, Lin::slot(p).with(s, lambda * dx).plus(-lambda * dx, &gl)));
     }
     if let Some(p) = right.register() {
-        rows.push((p, Lin::slot(p).with(e - 1, lambda * dx).plus(-lambda * dx, &gr)));
+        rows.push((
+            p,
+            Lin::slot(p)
+                .with(e - 1, lambda * dx)
+                .plus(-lambda * dx, &gr),
+        ));
     }
     b.update(&rows);
     // Multinomial hop noise (R_i, L_i): Var = m lambda (1 - lambda), Cov = -m lambda^2.
@@ -158,7 +176,13 @@ pub(crate) struct ContinuumStep<'a> {
 
 impl ContinuumStep<'_> {
     /// One step of the block `cells` (docs/algorithms.md, "Continuum diffusion").
-    pub(crate) fn record(&self, b: &mut StepBuilder, cells: Range<usize>, left: &ContinuumEdge, right: &ContinuumEdge) {
+    pub(crate) fn record(
+        &self,
+        b: &mut StepBuilder,
+        cells: Range<usize>,
+        left: &ContinuumEdge,
+        right: &ContinuumEdge,
+    ) {
         let (s, e) = (cells.start, cells.end);
         let n = e - s;
         if n == 0 {
@@ -174,8 +198,16 @@ impl ContinuumStep<'_> {
             if !end_ok || !(self.noisy)(s + f) {
                 continue;
             }
-            let ma = if f == 0 { ghost_mean(b, left) } else { b.mean(s + f - 1) };
-            let mb = if f == n { ghost_mean(b, right) } else { b.mean(s + f) };
+            let ma = if f == 0 {
+                ghost_mean(b, left)
+            } else {
+                b.mean(s + f - 1)
+            };
+            let mb = if f == n {
+                ghost_mean(b, right)
+            } else {
+                b.mean(s + f)
+            };
             faces.push((f, self.noise * (0.5 * (ma + mb)).max(0.0)));
         }
         let reg_l = match left {
@@ -212,16 +244,22 @@ impl ContinuumStep<'_> {
                 let face = |f: usize| -> Lin {
                     if f == 0 {
                         match left {
-                            ContinuumEdge::Density { g, .. } => Lin::default().plus(lam * dx, g).with(s, -lam * dx),
+                            ContinuumEdge::Density { g, .. } => {
+                                Lin::default().plus(lam * dx, g).with(s, -lam * dx)
+                            }
                             ContinuumEdge::Transfer { t } => t.clone(),
                         }
                     } else if f == n {
                         match right {
-                            ContinuumEdge::Density { g, .. } => Lin::default().with(e - 1, lam * dx).plus(-lam * dx, g),
+                            ContinuumEdge::Density { g, .. } => {
+                                Lin::default().with(e - 1, lam * dx).plus(-lam * dx, g)
+                            }
                             ContinuumEdge::Transfer { t } => Lin::default().plus(-1.0, t),
                         }
                     } else {
-                        Lin::default().with(s + f - 1, lam * dx).with(s + f, -lam * dx)
+                        Lin::default()
+                            .with(s + f - 1, lam * dx)
+                            .with(s + f, -lam * dx)
                     }
                 };
                 let mut rows = Vec::with_capacity(n + 2);
@@ -246,8 +284,16 @@ impl ContinuumStep<'_> {
                 let coupled_r = matches!(right, ContinuumEdge::Density { .. });
                 let k: Vec<f64> = (s..e)
                     .map(|i| {
-                        let l = if i > s { 1.0 } else { f64::from(u8::from(coupled_l)) };
-                        let r = if i + 1 < e { 1.0 } else { f64::from(u8::from(coupled_r)) };
+                        let l = if i > s {
+                            1.0
+                        } else {
+                            f64::from(u8::from(coupled_l))
+                        };
+                        let r = if i + 1 < e {
+                            1.0
+                        } else {
+                            f64::from(u8::from(coupled_r))
+                        };
                         l + r
                     })
                     .collect();
@@ -279,7 +325,12 @@ impl ContinuumStep<'_> {
                     rows.push((r, Lin::default().plus(lam * dx, g).with(s, -0.5 * lam * dx)));
                 }
                 if let (Some(r), ContinuumEdge::Density { g, .. }) = (reg_r, right) {
-                    rows.push((r, Lin::default().plus(lam * dx, g).with(e - 1, -0.5 * lam * dx)));
+                    rows.push((
+                        r,
+                        Lin::default()
+                            .plus(lam * dx, g)
+                            .with(e - 1, -0.5 * lam * dx),
+                    ));
                 }
                 b.update(&rows);
                 for &(f, var) in &faces {

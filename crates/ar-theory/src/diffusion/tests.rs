@@ -8,10 +8,22 @@ use std::ops::Range;
 fn system(m: usize, lambda: f64, rho: (f64, f64), layout: Layout) -> DiffusionSystem {
     let grid = Grid::new(m, 1.0).unwrap();
     let dx = grid.dx();
-    DiffusionSystem { grid, diffusion: 1.0, left_density: rho.0, right_density: rho.1, dt: lambda * dx * dx, layout }
+    DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: rho.0,
+        right_density: rho.1,
+        dt: lambda * dx * dx,
+        layout,
+    }
 }
 
-fn layout(particle: ParticleKind, continuum: ContinuumKind, scheme: Scheme, cells: Range<usize>) -> Layout {
+fn layout(
+    particle: ParticleKind,
+    continuum: ContinuumKind,
+    scheme: Scheme,
+    cells: Range<usize>,
+) -> Layout {
     Layout {
         particle,
         continuum,
@@ -52,16 +64,31 @@ fn explicit_equilibrium(m: usize, lambda: f64, rho: f64, dx: f64) -> Vec<f64> {
 #[test]
 fn explicit_euler_equilibrium_covariance() {
     for (lambda, excess) in [(0.025, 0.026), (0.1, 0.118)] {
-        let sys = system(20, lambda, (1000.0, 1000.0), continuum(ContinuumKind::Stochastic, Scheme::Explicit));
+        let sys = system(
+            20,
+            lambda,
+            (1000.0, 1000.0),
+            continuum(ContinuumKind::Stochastic, Scheme::Explicit),
+        );
         let th = diffusion(&sys).unwrap();
         let dx = sys.grid.dx();
         let want = explicit_equilibrium(20, lambda, 1000.0, dx);
         let scale = 1000.0 / dx;
-        assert!(max_abs_diff(&th.cov, &want) < 1e-10 * scale, "lambda {lambda}");
+        assert!(
+            max_abs_diff(&th.cov, &want) < 1e-10 * scale,
+            "lambda {lambda}"
+        );
         assert!(max_abs_diff(&th.mean, &[1000.0; 20]) < 1e-9);
         let mid = th.cov_at(10, 10) / scale - 1.0;
-        assert!((mid - excess).abs() < 0.002, "lambda {lambda}: excess {mid}");
-        assert!(th.cov_at(10, 11) < -0.001 * scale, "nearest-neighbour correlation {}", th.cov_at(10, 11));
+        assert!(
+            (mid - excess).abs() < 0.002,
+            "lambda {lambda}: excess {mid}"
+        );
+        assert!(
+            th.cov_at(10, 11) < -0.001 * scale,
+            "nearest-neighbour correlation {}",
+            th.cov_at(10, 11)
+        );
         assert_eq!(th.solver, "symmetric-eigen");
         assert!(th.residual < 1e-12);
     }
@@ -70,14 +97,22 @@ fn explicit_euler_equilibrium_covariance() {
 #[test]
 fn crank_nicolson_equilibrium_is_poisson_at_any_lambda() {
     for lambda in [0.025, 0.4, 2.0] {
-        let sys = system(16, lambda, (800.0, 800.0), continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson));
+        let sys = system(
+            16,
+            lambda,
+            (800.0, 800.0),
+            continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson),
+        );
         let th = diffusion(&sys).unwrap();
         let dx = sys.grid.dx();
         let mut want = vec![0.0; 256];
         for i in 0..16 {
             want[i * 17] = 800.0 / dx;
         }
-        assert!(max_abs_diff(&th.cov, &want) < 1e-10 * 800.0 / dx, "lambda {lambda}");
+        assert!(
+            max_abs_diff(&th.cov, &want) < 1e-10 * 800.0 / dx,
+            "lambda {lambda}"
+        );
         for s in th.structure_factor() {
             assert!((s - 800.0 / dx).abs() < 1e-9 * 800.0 / dx);
         }
@@ -86,7 +121,17 @@ fn crank_nicolson_equilibrium_is_poisson_at_any_lambda() {
 
 #[test]
 fn lattice_walkers_are_product_poisson_for_unequal_reservoirs() {
-    let sys = system(20, 0.025, (1000.0, 200.0), layout(ParticleKind::LatticeWalkers, ContinuumKind::None, Scheme::Explicit, 0..20));
+    let sys = system(
+        20,
+        0.025,
+        (1000.0, 200.0),
+        layout(
+            ParticleKind::LatticeWalkers,
+            ContinuumKind::None,
+            Scheme::Explicit,
+            0..20,
+        ),
+    );
     let th = diffusion(&sys).unwrap();
     let dx = sys.grid.dx();
     let lin = sys.linear_profile();
@@ -100,7 +145,12 @@ fn lattice_walkers_are_product_poisson_for_unequal_reservoirs() {
 
 #[test]
 fn rounded_reservoirs_are_sub_poisson_at_the_boundary() {
-    let mut l = layout(ParticleKind::LatticeWalkers, ContinuumKind::None, Scheme::Explicit, 0..20);
+    let mut l = layout(
+        ParticleKind::LatticeWalkers,
+        ContinuumKind::None,
+        Scheme::Explicit,
+        0..20,
+    );
     l.reservoir = Fill::Rounded;
     let sys = system(20, 0.025, (1000.0, 1000.0), l);
     let th = diffusion(&sys).unwrap();
@@ -117,7 +167,12 @@ fn rounded_reservoirs_are_sub_poisson_at_the_boundary() {
 #[test]
 fn deterministic_pde_has_no_fluctuations() {
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
-        let sys = system(12, 0.2, (1000.0, 100.0), continuum(ContinuumKind::Deterministic, scheme));
+        let sys = system(
+            12,
+            0.2,
+            (1000.0, 100.0),
+            continuum(ContinuumKind::Deterministic, scheme),
+        );
         let th = diffusion(&sys).unwrap();
         assert!(th.cov.iter().all(|&c| c == 0.0));
         assert!(max_abs_diff(&th.mean, &sys.linear_profile()) < 1e-9 * 1000.0);
@@ -132,18 +187,30 @@ fn half_stochastic_noise_only_on_the_left() {
     let th = diffusion(&sys).unwrap();
     let v = th.variance();
     let scale = 1000.0 / sys.grid.dx();
-    assert!(v[2] > 0.9 * scale && v[19] < 0.1 * scale && v[19] > 0.0, "{v:?}");
+    assert!(
+        v[2] > 0.9 * scale && v[19] < 0.1 * scale && v[19] > 0.0,
+        "{v:?}"
+    );
 }
 
 #[test]
 fn deterministic_lattice_hybrid_variance_deficit() {
-    let sys = system(20, 0.025, (1000.0, 1000.0), hybrid(ContinuumKind::Deterministic, Scheme::Explicit, 0..10));
+    let sys = system(
+        20,
+        0.025,
+        (1000.0, 1000.0),
+        hybrid(ContinuumKind::Deterministic, Scheme::Explicit, 0..10),
+    );
     let th = diffusion(&sys).unwrap();
     let scale = 1000.0 / sys.grid.dx();
     let v: Vec<f64> = th.variance().iter().map(|x| x / scale).collect();
     assert!(max_abs_diff(&th.mean, &[1000.0; 20]) < 1e-9);
     assert!(v[19] < 0.1, "deep continuum {}", v[19]);
-    assert!(v[9] < 0.95 && v[9] > 0.3, "particle cell at the interface {}", v[9]);
+    assert!(
+        v[9] < 0.95 && v[9] > 0.3,
+        "particle cell at the interface {}",
+        v[9]
+    );
     assert!((v[0] - 1.0).abs() < 0.05, "far particle cell {}", v[0]);
     for i in 1..10 {
         assert!(v[i] < v[i - 1] + 1e-12, "{v:?}");
@@ -154,7 +221,12 @@ fn deterministic_lattice_hybrid_variance_deficit() {
 #[test]
 fn stochastic_explicit_hybrid_with_the_block_anywhere() {
     for cells in [0..8, 5..12, 12..20] {
-        let sys = system(20, 0.025, (1000.0, 1000.0), hybrid(ContinuumKind::Stochastic, Scheme::Explicit, cells.clone()));
+        let sys = system(
+            20,
+            0.025,
+            (1000.0, 1000.0),
+            hybrid(ContinuumKind::Stochastic, Scheme::Explicit, cells.clone()),
+        );
         let th = diffusion(&sys).unwrap();
         let scale = 1000.0 / sys.grid.dx();
         assert!(max_abs_diff(&th.mean, &[1000.0; 20]) < 1e-9);
@@ -177,8 +249,20 @@ fn stochastic_explicit_hybrid_with_the_block_anywhere() {
 #[test]
 fn mirrored_blocks_give_mirrored_moments() {
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
-        let a = diffusion(&system(16, 0.05, (900.0, 300.0), hybrid(ContinuumKind::Stochastic, scheme, 0..6))).unwrap();
-        let b = diffusion(&system(16, 0.05, (300.0, 900.0), hybrid(ContinuumKind::Stochastic, scheme, 10..16))).unwrap();
+        let a = diffusion(&system(
+            16,
+            0.05,
+            (900.0, 300.0),
+            hybrid(ContinuumKind::Stochastic, scheme, 0..6),
+        ))
+        .unwrap();
+        let b = diffusion(&system(
+            16,
+            0.05,
+            (300.0, 900.0),
+            hybrid(ContinuumKind::Stochastic, scheme, 10..16),
+        ))
+        .unwrap();
         for i in 0..16 {
             assert!((a.mean[i] - b.mean[15 - i]).abs() < 1e-9 * 900.0);
             for j in 0..16 {
@@ -201,7 +285,10 @@ fn explicit_reflux_with_one_substep_is_particles_first() {
             assert!((sa.b[i] - sb.b[i]).abs() < 1e-9);
             for j in 0..16 {
                 assert!((sa.a[(i, j)] - sb.a[(i, j)]).abs() < 1e-14);
-                assert!((sa.sigma[(i, j)] - sb.sigma[(i, j)]).abs() < 1e-9 * sa.sigma[(i, i)].abs().max(1.0));
+                assert!(
+                    (sa.sigma[(i, j)] - sb.sigma[(i, j)]).abs()
+                        < 1e-9 * sa.sigma[(i, i)].abs().max(1.0)
+                );
             }
         }
     }
@@ -218,7 +305,11 @@ fn reflux_mean_is_the_linear_profile_and_poisson_in_the_particles() {
         assert!(max_abs_diff(&th.mean, &sys.linear_profile()) < 1e-8 * 900.0);
         assert!(th.residual < 1e-10);
         let dx = sys.grid.dx();
-        assert!((th.cov_at(0, 0) * dx / th.mean[0] - 1.0).abs() < 0.02, "{}", th.cov_at(0, 0) * dx / th.mean[0]);
+        assert!(
+            (th.cov_at(0, 0) * dx / th.mean[0] - 1.0).abs() < 0.02,
+            "{}",
+            th.cov_at(0, 0) * dx / th.mean[0]
+        );
     }
 }
 
@@ -230,11 +321,31 @@ fn step_maps_conserve_mass() {
     let (cn, ex) = (true, false);
     let mut cases = vec![
         (continuum(ContinuumKind::Stochastic, Scheme::Explicit), ex),
-        (continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson), cn),
-        (layout(ParticleKind::LatticeWalkers, ContinuumKind::None, Scheme::Explicit, 0..14), ex),
-        (hybrid(ContinuumKind::Deterministic, Scheme::Explicit, 0..7), ex),
-        (hybrid(ContinuumKind::Stochastic, Scheme::Explicit, 7..14), ex),
-        (hybrid(ContinuumKind::Stochastic, Scheme::CrankNicolson, 4..9), cn),
+        (
+            continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson),
+            cn,
+        ),
+        (
+            layout(
+                ParticleKind::LatticeWalkers,
+                ContinuumKind::None,
+                Scheme::Explicit,
+                0..14,
+            ),
+            ex,
+        ),
+        (
+            hybrid(ContinuumKind::Deterministic, Scheme::Explicit, 0..7),
+            ex,
+        ),
+        (
+            hybrid(ContinuumKind::Stochastic, Scheme::Explicit, 7..14),
+            ex,
+        ),
+        (
+            hybrid(ContinuumKind::Stochastic, Scheme::CrankNicolson, 4..9),
+            cn,
+        ),
     ];
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
         let mut l = hybrid(ContinuumKind::Stochastic, scheme, 3..9);
@@ -253,7 +364,11 @@ fn step_maps_conserve_mass() {
             for e in [0, 13] {
                 let d = f64::from(u8::from(j == e));
                 let cn_end = crank && !l.particle_cells.contains(&e);
-                want -= if cn_end { 0.5 * lam * (d + a[(e, j)]) } else { lam * d };
+                want -= if cn_end {
+                    0.5 * lam * (d + a[(e, j)])
+                } else {
+                    lam * d
+                };
             }
             assert!((s - want).abs() < 1e-13, "{l:?} column {j}: {s} vs {want}");
         }
@@ -266,7 +381,12 @@ fn step_maps_conserve_mass() {
 
 #[test]
 fn lag_and_dynamic_structure_factor() {
-    let sys = system(10, 0.1, (500.0, 500.0), continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson));
+    let sys = system(
+        10,
+        0.1,
+        (500.0, 500.0),
+        continuum(ContinuumKind::Stochastic, Scheme::CrankNicolson),
+    );
     let th = diffusion(&sys).unwrap();
     assert_eq!(th.lag(0).unwrap(), th.cov);
     let a = &th.step.as_ref().unwrap().a;
@@ -277,7 +397,9 @@ fn lag_and_dynamic_structure_factor() {
     }
     // Sum over omega of S(k, omega) d omega / 2 pi = S(k): trapezoid on a fine grid.
     let n = 2000;
-    let omegas: Vec<f64> = (0..n).map(|q| -std::f64::consts::PI + 2.0 * std::f64::consts::PI * q as f64 / n as f64).collect();
+    let omegas: Vec<f64> = (0..n)
+        .map(|q| -std::f64::consts::PI + 2.0 * std::f64::consts::PI * q as f64 / n as f64)
+        .collect();
     let skw = th.dynamic_structure_factor(2, &omegas).unwrap();
     let integral = skw.iter().sum::<f64>() / n as f64;
     let s2 = th.structure_factor()[1];
@@ -287,15 +409,28 @@ fn lag_and_dynamic_structure_factor() {
 
 #[test]
 fn gaussian_walkers() {
-    let l = layout(ParticleKind::GaussianWalkers, ContinuumKind::None, Scheme::Explicit, 0..10);
+    let l = layout(
+        ParticleKind::GaussianWalkers,
+        ContinuumKind::None,
+        Scheme::Explicit,
+        0..10,
+    );
     let th = diffusion(&system(10, 0.025, (600.0, 600.0), l.clone())).unwrap();
     assert!(max_abs_diff(&th.mean, &[600.0; 10]) < 1e-8 * 600.0);
     assert!((th.cov_at(3, 3) - 600.0 / 0.1).abs() < 1e-6 && th.cov_at(3, 4) == 0.0);
     assert!(th.lag(1).is_err());
-    let hy = layout(ParticleKind::GaussianWalkers, ContinuumKind::Deterministic, Scheme::Explicit, 0..10);
+    let hy = layout(
+        ParticleKind::GaussianWalkers,
+        ContinuumKind::Deterministic,
+        Scheme::Explicit,
+        0..10,
+    );
     match diffusion(&system(20, 0.025, (600.0, 600.0), hy)) {
         Err(TheoryError::NoTheory { reason }) => {
-            assert!(reason.contains("noisy_faces = 11") && reason.contains("half-stochastic"), "{reason}")
+            assert!(
+                reason.contains("noisy_faces = 11") && reason.contains("half-stochastic"),
+                "{reason}"
+            )
         }
         other => panic!("{other:?}"),
     }

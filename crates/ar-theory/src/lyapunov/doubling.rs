@@ -1,6 +1,8 @@
 //! Doubling (Smith) iteration and the Cayley transform for the continuous case.
 
-use super::{accept, check_finite, check_shapes, continuous_residual, discrete_residual, symmetrize_if, Lyapunov};
+use super::{
+    accept, check_finite, check_shapes, continuous_r, discrete_r, solution, symmetrize_if, Lyapunov,
+};
 use crate::TheoryError;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
@@ -24,14 +26,22 @@ pub fn discrete_doubling(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapu
     doubling_from(a, s, None)
 }
 
-pub(crate) fn doubling_from(a: MatRef<'_, f64>, s: MatRef<'_, f64>, radius: Option<f64>) -> Result<Lyapunov, TheoryError> {
+pub(crate) fn doubling_from(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    radius: Option<f64>,
+) -> Result<Lyapunov, TheoryError> {
     let c = iterate(a, s, radius)?;
     let c = symmetrize_if(c, s);
-    let residual = discrete_residual(a, s, c.as_ref());
-    accept(Lyapunov { c, residual, solver: "doubling" })
+    let (r, residual) = discrete_r(a, s, c.as_ref());
+    accept(solution(a, s, c, r.as_ref(), residual, "doubling", false))
 }
 
-fn iterate(a: MatRef<'_, f64>, s: MatRef<'_, f64>, radius: Option<f64>) -> Result<Mat<f64>, TheoryError> {
+fn iterate(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    radius: Option<f64>,
+) -> Result<Mat<f64>, TheoryError> {
     let mut c = s.to_owned();
     let mut ak = a.to_owned();
     for _ in 0..80 {
@@ -39,7 +49,9 @@ fn iterate(a: MatRef<'_, f64>, s: MatRef<'_, f64>, radius: Option<f64>) -> Resul
         let (ni, nc) = (inc.norm_l2(), c.norm_l2());
         c += &inc;
         if !c.norm_l2().is_finite() || ni > 1e150 {
-            return Err(TheoryError::Unstable { radius: radius.unwrap_or(f64::INFINITY) });
+            return Err(TheoryError::Unstable {
+                radius: radius.unwrap_or(f64::INFINITY),
+            });
         }
         let na = ak.norm_l2();
         if ni <= 1e-17 * nc || na < 1e-150 {
@@ -48,7 +60,9 @@ fn iterate(a: MatRef<'_, f64>, s: MatRef<'_, f64>, radius: Option<f64>) -> Resul
         ak = &ak * &ak;
     }
     // 80 doublings cover 2^80 steps: only a spectral radius of one gets here.
-    Err(TheoryError::Unstable { radius: radius.unwrap_or(1.0) })
+    Err(TheoryError::Unstable {
+        radius: radius.unwrap_or(1.0),
+    })
 }
 
 /// Continuous Lyapunov equation `A C + C A^T + B = 0` by the Cayley transform
@@ -63,16 +77,25 @@ fn iterate(a: MatRef<'_, f64>, s: MatRef<'_, f64>, radius: Option<f64>) -> Resul
 /// # Panics
 /// If `A` and `B` are not square of the same size.
 #[track_caller]
-pub fn continuous_cayley_doubling(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+pub fn continuous_cayley_doubling(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, b);
     check_finite(a, "A")?;
     check_finite(b, "B")?;
     cayley_doubling_from(a, b, None)
 }
 
-pub(crate) fn cayley_doubling_from(a: MatRef<'_, f64>, b: MatRef<'_, f64>, p: Option<f64>) -> Result<Lyapunov, TheoryError> {
+pub(crate) fn cayley_doubling_from(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    p: Option<f64>,
+) -> Result<Lyapunov, TheoryError> {
     let n = a.nrows();
-    let p = p.filter(|p| p.is_finite() && *p > 0.0).unwrap_or_else(|| a.norm_l2() / (n.max(1) as f64).sqrt());
+    let p = p
+        .filter(|p| p.is_finite() && *p > 0.0)
+        .unwrap_or_else(|| a.norm_l2() / (n.max(1) as f64).sqrt());
     let p = if p > 0.0 { p } else { 1.0 };
     let minus = Mat::from_fn(n, n, |i, j| if i == j { p } else { 0.0 } - a[(i, j)]);
     let plus = Mat::from_fn(n, n, |i, j| if i == j { p } else { 0.0 } + a[(i, j)]);
@@ -81,9 +104,19 @@ pub(crate) fn cayley_doubling_from(a: MatRef<'_, f64>, b: MatRef<'_, f64>, p: Op
     let ad = lu.solve_transpose(plus.transpose()).transpose().to_owned();
     let w = lu.solve(b);
     let sd = lu.solve(w.transpose()).transpose() * (2.0 * p);
-    check_finite(ad.as_ref(), "Cayley transform of A").map_err(|_| TheoryError::Singular { what: "pI - A" })?;
-    let c = iterate(ad.as_ref(), sd.as_ref(), None).map_err(|_| TheoryError::UnstableContinuous { abscissa: f64::NAN })?;
+    check_finite(ad.as_ref(), "Cayley transform of A")
+        .map_err(|_| TheoryError::Singular { what: "pI - A" })?;
+    let c = iterate(ad.as_ref(), sd.as_ref(), None)
+        .map_err(|_| TheoryError::UnstableContinuous { abscissa: f64::NAN })?;
     let c = symmetrize_if(c, b);
-    let residual = continuous_residual(a, b, c.as_ref());
-    accept(Lyapunov { c, residual, solver: "cayley-doubling" })
+    let (r, residual) = continuous_r(a, b, c.as_ref());
+    accept(solution(
+        a,
+        b,
+        c,
+        r.as_ref(),
+        residual,
+        "cayley-doubling",
+        true,
+    ))
 }

@@ -8,14 +8,13 @@
 
 use super::doubling::{cayley_doubling_from, doubling_from};
 use super::{
-    accept, check_finite, check_shapes, symmetrize_if, Lyapunov,
-    REFINE_TARGET,
+    accept, check_finite, check_shapes, continuous_r, discrete_r, refine, solution, Lyapunov,
 };
 use crate::TheoryError;
+use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
 use faer::linalg::solvers::{PartialPivLu, Solve};
-use faer::diag::Diag;
 use faer::{Mat, MatRef, Par};
 
 /// Real eigendecomposition: `V` (LAPACK packing: a complex pair `a +- i b` with eigenvector
@@ -36,10 +35,27 @@ impl RealEigen {
         let mut re = Diag::<f64>::zeros(n);
         let mut im = Diag::<f64>::zeros(n);
         let par = Par::Seq;
-        let req = evd_scratch::<f64>(n, ComputeEigenvectors::No, ComputeEigenvectors::Yes, par, Default::default());
+        let req = evd_scratch::<f64>(
+            n,
+            ComputeEigenvectors::No,
+            ComputeEigenvectors::Yes,
+            par,
+            Default::default(),
+        );
         let mut buf = MemBuffer::new(req);
-        evd_real(a, re.as_mut(), im.as_mut(), None, Some(v.as_mut()), par, MemStack::new(&mut buf), Default::default())
-            .map_err(|_| TheoryError::NoConvergence { what: "A (general)" })?;
+        evd_real(
+            a,
+            re.as_mut(),
+            im.as_mut(),
+            None,
+            Some(v.as_mut()),
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .map_err(|_| TheoryError::NoConvergence {
+            what: "A (general)",
+        })?;
         let (re, im) = (re.column_vector(), im.column_vector());
         let mut blocks = Vec::new();
         let mut values = Vec::with_capacity(n);
@@ -59,7 +75,12 @@ impl RealEigen {
             }
         }
         let lu = v.partial_piv_lu();
-        Ok(Self { v, lu, blocks, values })
+        Ok(Self {
+            v,
+            lu,
+            blocks,
+            values,
+        })
     }
 
     /// `V f(V^{-1} R V^{-T}) V^T`, with `f` the block solve.
@@ -79,11 +100,24 @@ impl RealEigen {
 /// Solve one block in place: discrete `Y - D_I Y D_J^T = R`, continuous
 /// `D_I Y + Y D_J^T = -R`, via the `pq x pq` Kronecker system (column-major `vec`).
 #[allow(clippy::too_many_arguments)]
-fn solve_block(y: &mut Mat<f64>, i0: usize, p: usize, di: &[[f64; 2]; 2], j0: usize, q: usize, dj: &[[f64; 2]; 2], continuous: bool) {
+fn solve_block(
+    y: &mut Mat<f64>,
+    i0: usize,
+    p: usize,
+    di: &[[f64; 2]; 2],
+    j0: usize,
+    q: usize,
+    dj: &[[f64; 2]; 2],
+    continuous: bool,
+) {
     if p == 1 && q == 1 {
         let (a, b) = (di[0][0], dj[0][0]);
         let r = y[(i0, j0)];
-        y[(i0, j0)] = if continuous { -r / (a + b) } else { r / (1.0 - a * b) };
+        y[(i0, j0)] = if continuous {
+            -r / (a + b)
+        } else {
+            r / (1.0 - a * b)
+        };
         return;
     }
     let m = p * q;
@@ -93,7 +127,11 @@ fn solve_block(y: &mut Mat<f64>, i0: usize, p: usize, di: &[[f64; 2]; 2], j0: us
     for c in 0..q {
         for r in 0..p {
             let row = r + p * c;
-            rhs[row] = if continuous { -y[(i0 + r, j0 + c)] } else { y[(i0 + r, j0 + c)] };
+            rhs[row] = if continuous {
+                -y[(i0 + r, j0 + c)]
+            } else {
+                y[(i0 + r, j0 + c)]
+            };
             for c2 in 0..q {
                 for r2 in 0..p {
                     let col = r2 + p * c2;
@@ -101,7 +139,8 @@ fn solve_block(y: &mut Mat<f64>, i0: usize, p: usize, di: &[[f64; 2]; 2], j0: us
                     let kron = dj[c][c2] * di[r][r2];
                     k[row][col] = if continuous {
                         // (I_q (x) D_I + D_J (x) I_p)
-                        (if c == c2 { di[r][r2] } else { 0.0 }) + (if r == r2 { dj[c][c2] } else { 0.0 })
+                        (if c == c2 { di[r][r2] } else { 0.0 })
+                            + (if r == r2 { dj[c][c2] } else { 0.0 })
                     } else {
                         (if row == col { 1.0 } else { 0.0 }) - kron
                     };
@@ -120,7 +159,9 @@ fn solve_block(y: &mut Mat<f64>, i0: usize, p: usize, di: &[[f64; 2]; 2], j0: us
 /// Gaussian elimination with partial pivoting for `m <= 4`.
 fn small_solve(k: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
     for col in 0..m {
-        let piv = (col..m).max_by(|&x, &y| k[x][col].abs().total_cmp(&k[y][col].abs())).unwrap_or(col);
+        let piv = (col..m)
+            .max_by(|&x, &y| k[x][col].abs().total_cmp(&k[y][col].abs()))
+            .unwrap_or(col);
         k.swap(col, piv);
         b.swap(col, piv);
         for row in col + 1..m {
@@ -140,28 +181,6 @@ fn small_solve(k: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
         x[row] = s / k[row][row];
     }
     x
-}
-
-fn refine(
-    eig: &RealEigen,
-    rhs: MatRef<'_, f64>,
-    continuous: bool,
-    residual: impl Fn(MatRef<'_, f64>) -> (Mat<f64>, f64),
-) -> (Mat<f64>, f64) {
-    let mut c = symmetrize_if(eig.apply(rhs, continuous), rhs);
-    let (mut r, mut res) = residual(c.as_ref());
-    for _ in 0..3 {
-        if !(res > REFINE_TARGET) || !res.is_finite() {
-            break;
-        }
-        let c2 = symmetrize_if(&c + eig.apply(r.as_ref(), continuous), rhs);
-        let (r2, res2) = residual(c2.as_ref());
-        if !(res2 < res) {
-            break;
-        }
-        (c, r, res) = (c2, r2, res2);
-    }
-    (c, res)
 }
 
 /// Discrete Lyapunov equation `C = A C A^T + S` for any stable `A` (no symmetry assumed),
@@ -184,18 +203,16 @@ pub fn discrete_general(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapun
         Ok(e) => e,
         Err(_) => return doubling_from(a, s, None),
     };
-    let radius = eig.values.iter().fold(0.0f64, |r, &(x, y)| r.max(x.hypot(y)));
+    let radius = eig
+        .values
+        .iter()
+        .fold(0.0f64, |r, &(x, y)| r.max(x.hypot(y)));
     if radius >= 1.0 {
         return Err(TheoryError::Unstable { radius });
     }
-    let res_fn = |c: MatRef<'_, f64>| {
-        let r = s - (c - a * c * a.transpose());
-        let n = r.norm_l2();
-        (r, super::relative(n, s.norm_l2()))
-    };
-    let (c, residual) = refine(&eig, s, false, res_fn);
-    let sol = Lyapunov { c, residual, solver: "real-eigen" };
-    if sol.residual <= super::RESIDUAL_TOLERANCE {
+    let (c, r, residual) = refine(s, |r| eig.apply(r, false), |c| discrete_r(a, s, c));
+    let sol = solution(a, s, c, r.as_ref(), residual, "real-eigen", false);
+    if accept(sol.clone()).is_ok() {
         return Ok(sol);
     }
     match doubling_from(a, s, Some(radius)) {
@@ -230,23 +247,23 @@ pub fn continuous_general(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyap
         Ok(e) => e,
         Err(_) => return cayley_doubling_from(a, b, None),
     };
-    let abscissa = eig.values.iter().fold(f64::NEG_INFINITY, |r, &(x, _)| r.max(x));
+    let abscissa = eig
+        .values
+        .iter()
+        .fold(f64::NEG_INFINITY, |r, &(x, _)| r.max(x));
     if abscissa >= 0.0 {
         return Err(TheoryError::UnstableContinuous { abscissa });
     }
-    let res_fn = |c: MatRef<'_, f64>| {
-        let r = a * c + c * a.transpose() + b;
-        let n = r.norm_l2();
-        (r, super::relative(n, b.norm_l2()))
-    };
     // The correction solves `A d + d A^T + R = 0` for the residual `R = A C + C A^T + B`.
-    let (c, residual) = refine(&eig, b, true, res_fn);
-    let sol = Lyapunov { c, residual, solver: "real-eigen" };
-    if sol.residual <= super::RESIDUAL_TOLERANCE {
+    let (c, r, residual) = refine(b, |r| eig.apply(r, true), |c| continuous_r(a, b, c));
+    let sol = solution(a, b, c, r.as_ref(), residual, "real-eigen", true);
+    if accept(sol.clone()).is_ok() {
         return Ok(sol);
     }
     let mags: Vec<f64> = eig.values.iter().map(|&(x, y)| x.hypot(y)).collect();
-    let p = (mags.iter().cloned().fold(0.0, f64::max) * mags.iter().cloned().fold(f64::INFINITY, f64::min)).sqrt();
+    let p = (mags.iter().cloned().fold(0.0, f64::max)
+        * mags.iter().cloned().fold(f64::INFINITY, f64::min))
+    .sqrt();
     match cayley_doubling_from(a, b, Some(p)) {
         Ok(d) => Ok(d),
         Err(e) => {

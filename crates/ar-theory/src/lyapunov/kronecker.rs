@@ -1,6 +1,6 @@
 //! Dense Kronecker-product solves, `O(n^6)`: test oracles for small `n` only.
 
-use super::{check_finite, check_shapes, continuous_residual, discrete_residual, Lyapunov};
+use super::{check_finite, check_shapes, continuous_r, discrete_r, solution, Lyapunov};
 use crate::TheoryError;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
@@ -9,7 +9,9 @@ fn solve_vec(k: Mat<f64>, rhs: MatRef<'_, f64>, sign: f64) -> Result<Mat<f64>, T
     let n = rhs.nrows();
     let b = Mat::from_fn(n * n, 1, |r, _| sign * rhs[(r % n, r / n)]);
     let x = k.full_piv_lu().solve(&b);
-    check_finite(x.as_ref(), "Kronecker solve").map_err(|_| TheoryError::Singular { what: "Kronecker matrix" })?;
+    check_finite(x.as_ref(), "Kronecker solve").map_err(|_| TheoryError::Singular {
+        what: "Kronecker matrix",
+    })?;
     Ok(Mat::from_fn(n, n, |i, j| x[(i + n * j, 0)]))
 }
 
@@ -35,8 +37,8 @@ pub fn discrete_kronecker(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyap
         f64::from(u8::from(r == c)) - a[(k, l)] * a[(i, j)]
     });
     let c = solve_vec(k, s, 1.0)?;
-    let residual = discrete_residual(a, s, c.as_ref());
-    Ok(Lyapunov { c, residual, solver: "kronecker" })
+    let (r, residual) = discrete_r(a, s, c.as_ref());
+    Ok(solution(a, s, c, r.as_ref(), residual, "kronecker", false))
 }
 
 /// Continuous Lyapunov equation by the dense solve `(I (x) A + A (x) I) vec C = -vec B`.
@@ -48,7 +50,10 @@ pub fn discrete_kronecker(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyap
 /// # Panics
 /// If `A` and `B` are not square of the same size.
 #[track_caller]
-pub fn continuous_kronecker(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+pub fn continuous_kronecker(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, b);
     check_finite(a, "A")?;
     check_finite(b, "B")?;
@@ -66,6 +71,6 @@ pub fn continuous_kronecker(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Ly
         v
     });
     let c = solve_vec(k, b, -1.0)?;
-    let residual = continuous_residual(a, b, c.as_ref());
-    Ok(Lyapunov { c, residual, solver: "kronecker" })
+    let (r, residual) = continuous_r(a, b, c.as_ref());
+    Ok(solution(a, b, c, r.as_ref(), residual, "kronecker", true))
 }

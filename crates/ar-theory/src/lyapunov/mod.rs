@@ -20,8 +20,12 @@
 //! backward stable for stable `A` and needs `log2(log(eps) / log(rho(A)))` iterations.
 //!
 //! Every solve returns its relative residual `||C - A C A^T - S||_F / ||S||_F` (continuous:
-//! `||A C + C A^T + B||_F / ||B||_F`; absolute when the right-hand side is zero), and is an
-//! `Err` when that exceeds [`RESIDUAL_TOLERANCE`].
+//! `||A C + C A^T + B||_F / ||B||_F`; absolute when the right-hand side is zero) and its
+//! normwise backward error, and is an `Err` when the residual exceeds
+//! [`RESIDUAL_TOLERANCE`] and the backward error exceeds [`BACKWARD_TOLERANCE`]. The
+//! symmetric and eigen paths refine iteratively (at most two corrections with the same
+//! factorisation) while the residual is above `1e-11`; banded `A` and `S` (the diffusion
+//! maps) are multiplied in `O(n^2 w)`.
 
 mod doubling;
 mod general;
@@ -39,8 +43,11 @@ use faer::{Mat, MatRef};
 /// Relative residual above which a solve is an error.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-9;
 
-/// Residual below which the general path stops refining.
-pub(crate) const REFINE_TARGET: f64 = 1e-13;
+/// Backward error below which a solution is accepted whatever its relative residual.
+pub const BACKWARD_TOLERANCE: f64 = 1e-13;
+
+/// Relative residual below which the eigen paths stop refining.
+pub(crate) const REFINE_TARGET: f64 = 1e-11;
 
 /// The solution of a Lyapunov equation.
 #[derive(Debug, Clone)]
@@ -49,6 +56,12 @@ pub struct Lyapunov {
     pub c: Mat<f64>,
     /// Relative residual of `c` (see the module page).
     pub residual: f64,
+    /// Normwise backward error: `||R||_F / (||S||_F + (1 + ||A||_F^2) ||C||_F)` (discrete),
+    /// `||R||_F / (||B||_F + 2 ||A||_F ||C||_F)` (continuous), `R` the residual matrix. For a
+    /// nearly unstable `A` (`||C|| >> ||S||`) the relative residual cannot drop below about
+    /// `eps ||C|| / ||S||` in floating point; a solution is also accepted when this is below
+    /// [`BACKWARD_TOLERANCE`].
+    pub backward_error: f64,
     /// Name of the path that produced `c`: `"symmetric-eigen"`, `"real-eigen"`,
     /// `"doubling"`, `"cayley-doubling"` or `"kronecker"`.
     pub solver: &'static str,
@@ -96,8 +109,7 @@ pub fn continuous(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, Th
 /// On mismatched shapes.
 #[track_caller]
 pub fn discrete_residual(a: MatRef<'_, f64>, s: MatRef<'_, f64>, c: MatRef<'_, f64>) -> f64 {
-    let r = c - a * c * a.transpose() - s;
-    relative(r.norm_l2(), s.norm_l2())
+    discrete_r(a, s, c).1
 }
 
 /// `||A C + C A^T + B||_F / ||B||_F` (absolute if `B = 0`).
@@ -106,8 +118,121 @@ pub fn discrete_residual(a: MatRef<'_, f64>, s: MatRef<'_, f64>, c: MatRef<'_, f
 /// On mismatched shapes.
 #[track_caller]
 pub fn continuous_residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_, f64>) -> f64 {
-    let r = a * c + c * a.transpose() + b;
-    relative(r.norm_l2(), b.norm_l2())
+    continuous_r(a, b, c).1
+}
+
+/// `R = S - (C - A C A^T)` and its relative norm.
+pub(crate) fn discrete_r(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> (Mat<f64>, f64) {
+    let r = s - c + a_x_at(a, c);
+    let n = r.norm_l2();
+    (r, relative(n, s.norm_l2()))
+}
+
+/// `R = A C + C A^T + B` and its relative norm.
+pub(crate) fn continuous_r(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> (Mat<f64>, f64) {
+    let ac = mul_left(a, c);
+    // C A^T = (A C^T)^T
+    let cat = mul_left(a, c.transpose());
+    let r = &ac + cat.transpose() + b;
+    let n = r.norm_l2();
+    (r, relative(n, b.norm_l2()))
+}
+
+/// Half-bandwidth `max |i - j|` over the non-zero entries.
+pub(crate) fn bandwidth(a: MatRef<'_, f64>) -> usize {
+    let mut w = 0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if a[(i, j)] != 0.0 {
+                w = w.max(i.abs_diff(j));
+            }
+        }
+    }
+    w
+}
+
+/// `X Y`, in `O(n^2 w)` when `X` is banded with half-bandwidth `w <= n/16`.
+pub(crate) fn mul_left(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
+    let n = x.nrows();
+    let w = bandwidth(x);
+    if x.nrows() != x.ncols() || 16 * w > n {
+        return x * y;
+    }
+    let mut out = Mat::<f64>::zeros(n, y.ncols());
+    for j in 0..y.ncols() {
+        for k in 0..n {
+            let ykj = y[(k, j)];
+            if ykj == 0.0 {
+                continue;
+            }
+            for i in k.saturating_sub(w)..(k + w + 1).min(n) {
+                out[(i, j)] += x[(i, k)] * ykj;
+            }
+        }
+    }
+    out
+}
+
+/// `A X A^T = (A (A X)^T)^T`, banded-aware.
+pub(crate) fn a_x_at(a: MatRef<'_, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
+    let p = mul_left(a, x);
+    mul_left(a, p.transpose()).transpose().to_owned()
+}
+
+/// Iterative refinement: `C_0 = solve(rhs)`, `C_{k+1} = C_k + solve(R_k)` while the
+/// relative residual is above [`REFINE_TARGET`] and decreasing (at most two corrections).
+pub(crate) fn refine(
+    rhs: MatRef<'_, f64>,
+    solve: impl Fn(MatRef<'_, f64>) -> Mat<f64>,
+    residual: impl Fn(MatRef<'_, f64>) -> (Mat<f64>, f64),
+) -> (Mat<f64>, Mat<f64>, f64) {
+    let mut c = symmetrize_if(solve(rhs), rhs);
+    let (mut r, mut res) = residual(c.as_ref());
+    for _ in 0..2 {
+        if !(res > REFINE_TARGET) {
+            break;
+        }
+        let c2 = symmetrize_if(&c + solve(r.as_ref()), rhs);
+        let (r2, res2) = residual(c2.as_ref());
+        if !(res2 < res) {
+            break;
+        }
+        (c, r, res) = (c2, r2, res2);
+    }
+    (c, r, res)
+}
+
+/// Package a solution with its residuals.
+pub(crate) fn solution(
+    a: MatRef<'_, f64>,
+    rhs: MatRef<'_, f64>,
+    c: Mat<f64>,
+    r: MatRef<'_, f64>,
+    residual: f64,
+    solver: &'static str,
+    continuous: bool,
+) -> Lyapunov {
+    let (na, nc) = (a.norm_l2(), c.norm_l2());
+    let scale = if continuous {
+        rhs.norm_l2() + 2.0 * na * nc
+    } else {
+        rhs.norm_l2() + (1.0 + na * na) * nc
+    };
+    let backward_error = relative(r.norm_l2(), scale);
+    Lyapunov {
+        c,
+        residual,
+        backward_error,
+        solver,
+    }
 }
 
 fn relative(r: f64, scale: f64) -> f64 {
@@ -168,11 +293,17 @@ pub(crate) fn symmetrize_if(c: Mat<f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
     }
 }
 
-/// Accept a solution whose residual is within the tolerance.
+/// Accept a solution whose residual or backward error is within its tolerance.
 pub(crate) fn accept(sol: Lyapunov) -> Result<Lyapunov, TheoryError> {
-    if sol.residual.is_finite() && sol.residual <= RESIDUAL_TOLERANCE {
+    if sol.residual.is_finite()
+        && (sol.residual <= RESIDUAL_TOLERANCE || sol.backward_error <= BACKWARD_TOLERANCE)
+    {
         Ok(sol)
     } else {
-        Err(TheoryError::Residual { solver: sol.solver, residual: sol.residual, tolerance: RESIDUAL_TOLERANCE })
+        Err(TheoryError::Residual {
+            solver: sol.solver,
+            residual: sol.residual,
+            tolerance: RESIDUAL_TOLERANCE,
+        })
     }
 }

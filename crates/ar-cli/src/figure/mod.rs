@@ -1,0 +1,177 @@
+//! The article's figures, reproduced end to end: `arsim figure fig3|fig6|fig7`.
+//!
+//! Each figure runs shipped configs (`configs/figures/*.toml`, embedded in the binary with
+//! `include_str!` so the command works from any folder; the same files can be run with
+//! `arsim run`), overlays theory, and writes PNG, SVG, the plotted numbers as CSV and a
+//! JSON summary into the output folder. `quick` runs far fewer steps (each figure in under
+//! a minute on two cores in release); the full variant resolves the effects the figures
+//! are about.
+//!
+//! - [`fig3`]: density variance across the open equilibrium system, stochastic and
+//!   deterministic hybrids, lattice walkers (exact theory) and Gaussian walkers (the
+//!   article's method, against stand-in theories).
+//! - [`train`]: Figures 6 and 7, velocity correlations of the train-model hybrids.
+
+pub mod fig3;
+pub mod train;
+
+use crate::config::{self, Config, System};
+use crate::run::{self, RunOptions, RunResult};
+use anyhow::{bail, Context};
+use std::io::IsTerminal;
+use std::path::Path;
+
+/// The figures [`figure`] knows.
+pub const NAMES: [&str; 3] = ["fig3", "fig6", "fig7"];
+
+/// A shipped config: its file name under `configs/figures/`, its text (embedded at build
+/// time) and the measured steps of the `--quick` variant.
+#[derive(Debug, Clone, Copy)]
+pub struct Shipped {
+    /// File name under `configs/figures/`.
+    pub file: &'static str,
+    /// The file's contents.
+    pub text: &'static str,
+    /// `time.steps` of the quick variant (the full variant uses the file's own).
+    pub quick_steps: u64,
+}
+
+macro_rules! shipped {
+    ($file:literal, $quick:expr) => {
+        Shipped {
+            file: $file,
+            text: include_str!(concat!("../../../../configs/figures/", $file)),
+            quick_steps: $quick,
+        }
+    };
+}
+pub(crate) use shipped;
+
+/// Every shipped figure config.
+pub fn shipped_configs() -> Vec<Shipped> {
+    let mut v = fig3::configs().to_vec();
+    v.extend_from_slice(&train::configs());
+    v
+}
+
+impl Shipped {
+    /// Parse and resolve the embedded config.
+    ///
+    /// # Errors
+    /// A [`config::ConfigError`] (only if the shipped file is broken).
+    pub fn load(&self) -> anyhow::Result<(Config, System)> {
+        let cfg =
+            config::parse(self.text).with_context(|| format!("shipped config {}", self.file))?;
+        let sys = cfg
+            .resolve()
+            .with_context(|| format!("shipped config {}", self.file))?;
+        Ok((cfg, sys))
+    }
+
+    /// The run options of the quick or full variant.
+    pub fn options(&self, cfg: &Config, quick: bool) -> RunOptions {
+        RunOptions {
+            seed: cfg.run.seed,
+            replicas: 0..cfg.run.replicas,
+            threads: 0,
+            steps: if quick {
+                self.quick_steps.min(cfg.time.steps)
+            } else {
+                cfg.time.steps
+            },
+            burn_in: cfg.time.burn_in,
+            sample_every: cfg.time.sample_every,
+            lags: vec![],
+            progress: std::io::stderr().is_terminal(),
+        }
+    }
+
+    /// Load, run and report one line on stdout.
+    ///
+    /// # Errors
+    /// A broken shipped config or a run failure.
+    pub fn run(&self, quick: bool) -> anyhow::Result<Ran> {
+        let (cfg, sys) = self.load()?;
+        let opt = self.options(&cfg, quick);
+        let res = run::run(&sys, &opt).with_context(|| format!("running {}", self.file))?;
+        println!(
+            "  {}: {} steps x {} replicas, {} samples, {:.1} s",
+            self.file,
+            opt.steps,
+            opt.replicas.end - opt.replicas.start,
+            res.density.count(),
+            res.wall_seconds
+        );
+        Ok(Ran {
+            shipped: *self,
+            cfg,
+            sys,
+            opt,
+            res,
+        })
+    }
+}
+
+/// A finished run of a shipped config.
+#[derive(Debug)]
+pub struct Ran {
+    /// Which config.
+    pub shipped: Shipped,
+    /// Its parsed config.
+    pub cfg: Config,
+    /// Its resolved system.
+    pub sys: System,
+    /// The options it ran with.
+    pub opt: RunOptions,
+    /// The statistics.
+    pub res: RunResult,
+}
+
+impl Ran {
+    /// A JSON record of the run for a figure's summary.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "config": format!("configs/figures/{}", self.shipped.file),
+            "seed": self.opt.seed,
+            "replicas": self.opt.replicas.end - self.opt.replicas.start,
+            "steps": self.opt.steps,
+            "burn_in": self.opt.burn_in,
+            "sample_every": self.opt.sample_every,
+            "samples": self.res.density.count(),
+            "batches": self.res.density.batches().len(),
+            "wall_seconds": self.res.wall_seconds,
+            "negative_density_events": self.res.negative_events,
+        })
+    }
+}
+
+/// Produce figure `name` (`fig3`, `fig6` or `fig7`) into `out` (created if needed).
+/// `quick` runs a short variant (under a minute each on two cores in release).
+///
+/// Files written, all computed before the first is written:
+/// - `fig3`: `fig3_lattice.{png,svg}`, `fig3_gaussian.{png,svg}`, one CSV per panel
+///   (`fig3_<walkers>_<hybrid>.csv`: `cell,x,region,var_norm,var_norm_err,theory_norm`...)
+///   and `fig3_summary.json`;
+/// - `fig6`, `fig7`: see [`train`].
+///
+/// # Errors
+/// An unknown name (the message lists the known ones), a run failure or a write failure.
+pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
+    let start = std::time::Instant::now();
+    println!("{name}: {} variant", if quick { "quick" } else { "full" });
+    match name {
+        "fig3" => fig3::fig3(out, quick)?,
+        "fig6" => train::fig6(out, quick)?,
+        "fig7" => train::fig7(out, quick)?,
+        other => bail!(
+            "unknown figure {other:?}: expected one of {}",
+            NAMES.join(", ")
+        ),
+    }
+    println!(
+        "{name}: written to {} in {:.1} s",
+        out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

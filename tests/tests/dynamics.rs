@@ -1,0 +1,100 @@
+//! Two-time correlations `<d rho_i(t + k) d rho_j(t)>` against exact theory `A^k C`
+//! (release mode): pure lattice walkers, the pure fluctuating PDE, and the stochastic and
+//! deterministic lattice-walker hybrids, at lags 1, 10 and 100 steps.
+//!
+//! Threshold: family-wise false-positive rate `ALPHA = 1e-3` per system, Bonferroni over the
+//! diagonal and both nearest-neighbour entries of every lag, Student-t with the batch count's
+//! degrees of freedom, batch-means errors.
+
+use ar_core::system::{ContinuumKind as C, DiffusionSystem, ParticleKind as P, Scheme};
+use ar_core::LagCorrelations;
+use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
+use ar_validation::*;
+
+const LAGS: [usize; 3] = [1, 10, 100];
+const BATCHES: u64 = 64;
+
+fn lagged(sys: &DiffusionSystem, seed: u64, steps: u64) -> LagCorrelations {
+    let seed = ar_validation::seed(seed);
+    let mut sim = DiffusionRun::new(sys, seed, 0).unwrap();
+    let mut rngs = Streams::new(seed, 0);
+    let m = sim.observables();
+    let every = 4;
+    let mut l = LagCorrelations::new(m, &LAGS, steps / every / BATCHES);
+    let mut obs = vec![0.0; m];
+    for _ in 0..20_000 {
+        sim.step(&mut rngs);
+    }
+    for s in 1..=steps {
+        sim.step(&mut rngs);
+        sim.observe(&mut obs);
+        l.push(Some(&obs), s % every == 0);
+    }
+    l.finish();
+    l
+}
+
+fn check(name: &str, sys: DiffusionSystem, seed: u64, steps: u64) {
+    let th = ar_theory::diffusion::diffusion(&sys).unwrap();
+    let l = lagged(&sys, seed, steps);
+    let m = sys.grid.cells;
+    let mut checks = Vec::new();
+    for (li, &k) in LAGS.iter().enumerate() {
+        let a = th.lag(k).unwrap();
+        for i in 0..m {
+            for j in [i.wrapping_sub(1), i, i + 1] {
+                if j >= m {
+                    continue;
+                }
+                let e = l.entry(li, i, j);
+                checks.push(Check {
+                    label: format!("lag {k} [{},{}]", i + 1, j + 1),
+                    value: e.value,
+                    err: e.err,
+                    theory: a[i * m + j],
+                });
+            }
+        }
+    }
+    let batches = l.stats(0).batches().len();
+    assert_agrees(name, &checks, batches);
+    // The correlations decay: lag 100 retains a visible but smaller diagonal than lag 1.
+    let a1 = th.lag(1).unwrap();
+    let a100 = th.lag(100).unwrap();
+    assert!(a100[5 * m + 5] < a1[5 * m + 5]);
+}
+
+#[test]
+fn lattice_walkers_two_time() {
+    let mut s = diffusion_system(P::LatticeWalkers, C::None, Scheme::Explicit, 0..20);
+    s.right_density = 1500.0;
+    check("lattice walkers, lags 1/10/100", s, 301, 1_000_000);
+}
+
+#[test]
+fn stochastic_pde_two_time() {
+    let s = diffusion_system(P::None, C::Stochastic, Scheme::Explicit, 0..0);
+    check("stochastic PDE, lags 1/10/100", s, 302, 2_000_000);
+}
+
+#[test]
+fn stochastic_hybrid_two_time() {
+    let s = diffusion_system(P::LatticeWalkers, C::Stochastic, Scheme::Explicit, 0..10);
+    check(
+        "stochastic lattice hybrid, lags 1/10/100",
+        s,
+        303,
+        1_000_000,
+    );
+}
+
+#[test]
+fn deterministic_hybrid_two_time() {
+    let s = diffusion_system(P::LatticeWalkers, C::Deterministic, Scheme::Explicit, 0..10);
+    check(
+        "deterministic lattice hybrid, lags 1/10/100",
+        s,
+        304,
+        1_000_000,
+    );
+}
