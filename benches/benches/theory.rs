@@ -1,7 +1,8 @@
 //! Discrete Lyapunov solves `C = A C A^T + S` at n = 100, 400, 1000 (single thread):
 //! the symmetric path on the explicit diffusion map `A = I + lambda Lap` (spectral radius
 //! `1 - O(lambda / n^2)`, the hardest realistic case), and the general path on the
-//! non-symmetric one-step map of a lattice-walker / stochastic-PDE hybrid.
+//! non-symmetric one-step map of a lattice-walker / stochastic-PDE hybrid with refluxing
+//! (`substeps = 2`, continuum `lambda = 0.025`).
 
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
 use ar_core::{Fill, Grid};
@@ -18,7 +19,7 @@ fn hybrid(n: usize) -> ar_theory::LinearStep {
         diffusion: 1.0,
         left_density: 1000.0,
         right_density: 500.0,
-        dt: 0.025 * dx * dx,
+        dt: 0.0125 * dx * dx,
         layout: Layout {
             particle: ParticleKind::LatticeWalkers,
             continuum: ContinuumKind::Stochastic,
@@ -27,8 +28,8 @@ fn hybrid(n: usize) -> ar_theory::LinearStep {
             noisy_faces: None,
             handshake: Fill::Poisson,
             reservoir: Fill::Poisson,
-            coupling: Coupling::ParticlesFirst,
-            substeps: 1,
+            coupling: Coupling::Reflux,
+            substeps: 2,
         },
     };
     ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()

@@ -234,90 +234,23 @@ fn residuals_at_n_500() {
         assert!(r < 1e-10 && (r - sol.residual).abs() <= 1e-3 * r + 1e-18);
     }
     eprintln!("n = {n}: four solves in {:?}", t.elapsed());
-}
-
-#[test]
-#[ignore]
-fn tmp_timing() {
-    use std::time::Instant;
-    let n = 1000;
-    let mut rng = Rng(9);
-    let g = rng.stable(n, 0.9, false);
-    let sym = rng.stable(n, 0.9, true);
-    let t = Instant::now();
-    let _ = sym.self_adjoint_eigen(faer::Side::Lower).unwrap();
-    eprintln!("sym eig {:?}", t.elapsed());
-    let t = Instant::now();
-    let _ = &g * &sym;
-    eprintln!("matmul {:?}", t.elapsed());
-    let t = Instant::now();
-    let _ = g.eigen().unwrap();
-    eprintln!("general eigen (complex out) {:?}", t.elapsed());
-    let t = Instant::now();
-    let lu = g.partial_piv_lu();
-    eprintln!("lu {:?}", t.elapsed());
-    let t = Instant::now();
-    use faer::linalg::solvers::Solve;
-    let _ = lu.solve(&sym);
-    eprintln!("lu solve n rhs {:?}", t.elapsed());
-}
-
-#[test]
-#[ignore]
-fn tmp_timing2() {
-    use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
-    use ar_core::{Fill, Grid};
-    use std::time::Instant;
-    let n = 1000;
-    let grid = Grid::new(n, 1.0).unwrap();
-    let dx = grid.dx();
-    let sys = DiffusionSystem {
-        grid,
-        diffusion: 1.0,
-        left_density: 1000.0,
-        right_density: 500.0,
-        dt: 0.025 * dx * dx,
-        layout: Layout {
-            particle: ParticleKind::LatticeWalkers,
-            continuum: ContinuumKind::Stochastic,
-            scheme: Scheme::Explicit,
-            particle_cells: 0..n / 2,
-            noisy_faces: None,
-            handshake: Fill::Poisson,
-            reservoir: Fill::Poisson,
-            coupling: Coupling::ParticlesFirst,
-            substeps: 1,
-        },
-    };
-    let t = Instant::now();
-    let th = ar_theory::diffusion::diffusion(&sys).unwrap();
-    eprintln!(
-        "build+solve {:?} residual {:e} {}",
-        t.elapsed(),
-        th.residual,
-        th.solver
-    );
-    let st = th.step.unwrap();
-    let t = Instant::now();
-    let _ = st.a.eigen().unwrap();
-    eprintln!("eigen of hybrid {:?}", t.elapsed());
-}
-
-#[test]
-#[ignore]
-fn tmp_timing3() {
-    let n = 1000;
+    // The realistic, ill-conditioned case: the explicit diffusion map at lambda = 0.025
+    // (spectral radius 1 - 1e-6), by both paths.
     let lam = 0.025;
     let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
         0 => 1.0 - 2.0 * lam,
         1 => lam,
         _ => 0.0,
     });
-    let s = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 });
-    let t = std::time::Instant::now();
-    let r = lyapunov::discrete_general(a.as_ref(), s.as_ref()).unwrap();
-    eprintln!("general {:?} {:e}", t.elapsed(), r.residual);
-    let t = std::time::Instant::now();
-    let r = lyapunov::discrete_symmetric(a.as_ref(), s.as_ref()).unwrap();
-    eprintln!("symmetric {:?} {:e}", t.elapsed(), r.residual);
+    let s = Mat::<f64>::identity(n, n);
+    let sym = lyapunov::discrete_symmetric(a.as_ref(), s.as_ref()).unwrap();
+    let gen = lyapunov::discrete_general(a.as_ref(), s.as_ref()).unwrap();
+    eprintln!(
+        "n = {n} diffusion map: symmetric residual {:e} (backward {:e}), general residual {:e}, difference {:e}",
+        sym.residual,
+        sym.backward_error,
+        gen.residual,
+        rel(&gen, &sym)
+    );
+    assert!(sym.residual < 1e-10 && gen.residual < 1e-10 && rel(&gen, &sym) < 1e-9);
 }

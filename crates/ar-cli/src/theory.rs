@@ -50,6 +50,24 @@ pub fn exact(sys: &System, lags: &[usize]) -> Result<Theory, String> {
                 note: note.to_string(),
             })
         }
-        System::Train(_) => Err("train theory is not wired into the CLI yet".into()),
+        System::Train(t) => {
+            let th = ar_theory::train::theory(t).map_err(|e| e.to_string())?;
+            let flat = |m: &faer::Mat<f64>| -> Vec<f64> {
+                let n = m.nrows();
+                (0..n * n).map(|k| m[(k / n, k % n)]).collect()
+            };
+            Ok(Theory {
+                density_mean: th.mean_n.clone(),
+                density_cov: flat(&th.cov_n),
+                velocity_mean: Some(th.mean_v.clone()),
+                velocity_cov: Some(flat(&th.cov_v)),
+                // Two-time theory for the train model is not built: the lag files of a run
+                // carry no theory.
+                lags: Vec::new(),
+                residual: th.residual,
+                solver: format!("{:?}", th.kind),
+                note: "linear-noise approximation (O(1/nbar) corrections dropped)".into(),
+            })
+        }
     }
 }

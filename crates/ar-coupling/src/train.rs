@@ -34,6 +34,10 @@ use rand::Rng;
 use std::cell::Cell;
 use std::ops::Range;
 
+/// A (mass, momentum) pair: a net transfer into a continuum block through its interface,
+/// or the `(n, p)` state of a train.
+type Transfer = (f64, f64);
+
 /// The momentum books of a train run: total momentum = `sum N_i v_i` of the particle trains
 /// plus `sum p_i` of the continuum trains.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -221,7 +225,7 @@ impl TrainRun {
 
     /// `(n, p)` of the continuum train next to the left and right interfaces (`None` where
     /// the particle block touches an outer platform).
-    fn interface_states(&self) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+    fn interface_states(&self) -> (Option<Transfer>, Option<Transfer>) {
         let l = self.left.as_ref().map(|c| {
             let i = c.cells() - 1;
             (c.passengers()[i], c.momenta()[i])
@@ -260,7 +264,7 @@ impl TrainRun {
         hl: Option<(f64, f64)>,
         hr: Option<(f64, f64)>,
         rng: &mut R,
-    ) -> ((f64, f64), (f64, f64)) {
+    ) -> (Transfer, Transfer) {
         let el = self.reservoir(hl, self.left_platform, rng);
         let er = self.reservoir(hr, self.right_platform, rng);
         let p = self.particles.as_mut().expect("hybrid has particles");

@@ -221,7 +221,11 @@ fn moments(
     residual: f64,
 ) -> Result<TrainMoments, TrainTheoryError> {
     let m = nbar.len();
-    if let Some((train, &value)) = nbar.iter().enumerate().find(|(_, &n)| !(n > 0.0)) {
+    if let Some((train, &value)) = nbar
+        .iter()
+        .enumerate()
+        .find(|(_, &n)| n.is_nan() || n <= 0.0)
+    {
         return Err(TrainTheoryError::EmptyTrain { train, value });
     }
     let vbar: Vec<f64> = (0..m).map(|i| pbar[i] / nbar[i]).collect();
@@ -476,7 +480,7 @@ mod tests {
             prev = d;
         }
         // No noise: no fluctuations.
-        let z = discrete_continuum(&s, &vec![false; 7]).unwrap();
+        let z = discrete_continuum(&s, &[false; 7]).unwrap();
         assert!(frobenius(&z.cov_state) == 0.0);
     }
 

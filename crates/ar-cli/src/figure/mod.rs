@@ -15,9 +15,9 @@
 pub mod fig3;
 pub mod train;
 
-use crate::config::{self, Config, System};
+use crate::config::{self, Config, ConfigError, System};
 use crate::run::{self, RunOptions, RunResult};
-use anyhow::{bail, Context};
+use anyhow::Context;
 use std::io::IsTerminal;
 use std::path::Path;
 
@@ -155,18 +155,19 @@ impl Ran {
 /// - `fig6`, `fig7`: see [`train`].
 ///
 /// # Errors
-/// An unknown name (the message lists the known ones), a run failure or a write failure.
+/// An unknown name is a [`ConfigError`] (exit code 2) that lists the known ones, raised
+/// before anything runs or is written; otherwise a run or write failure.
 pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
+    if !NAMES.contains(&name) {
+        return Err(ConfigError(format!("unknown figure {name:?}: expected one of {}", NAMES.join(", "))).into());
+    }
     let start = std::time::Instant::now();
     println!("{name}: {} variant", if quick { "quick" } else { "full" });
     match name {
         "fig3" => fig3::fig3(out, quick)?,
         "fig6" => train::fig6(out, quick)?,
         "fig7" => train::fig7(out, quick)?,
-        other => bail!(
-            "unknown figure {other:?}: expected one of {}",
-            NAMES.join(", ")
-        ),
+        _ => unreachable!("checked above"),
     }
     println!(
         "{name}: written to {} in {:.1} s",

@@ -2,7 +2,7 @@
 //! [`ar_core::system::DiffusionSystem`] exactly per docs/algorithms.md.
 //!
 //! The state is the `M` cell densities (particle cells as `N_i / dx`), sampled at the ends
-//! of continuum steps. One continuum step is recorded with [`StepBuilder`] (module
+//! of continuum steps. One continuum step is recorded with [`StepBuilder`](crate::StepBuilder) (module
 //! [`crate::affine`]): multinomial hops, Poisson or rounded injections, Gaussian face noises,
 //! Fick fluxes, the Crank–Nicolson solve, the handshake, the interface transfer and, for
 //! `reflux`, the provisional step, the `K` interpolated substeps and the register

@@ -99,7 +99,7 @@ impl RealEigen {
 
 /// Solve one block in place: discrete `Y - D_I Y D_J^T = R`, continuous
 /// `D_I Y + Y D_J^T = -R`, via the `pq x pq` Kronecker system (column-major `vec`).
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 fn solve_block(
     y: &mut Mat<f64>,
     i0: usize,
@@ -157,6 +157,7 @@ fn solve_block(
 }
 
 /// Gaussian elimination with partial pivoting for `m <= 4`.
+#[allow(clippy::needless_range_loop)]
 fn small_solve(k: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
     for col in 0..m {
         let piv = (col..m)

@@ -8,7 +8,7 @@ use faer::{Mat, MatRef};
 fn solve_vec(k: Mat<f64>, rhs: MatRef<'_, f64>, sign: f64) -> Result<Mat<f64>, TheoryError> {
     let n = rhs.nrows();
     let b = Mat::from_fn(n * n, 1, |r, _| sign * rhs[(r % n, r / n)]);
-    let x = k.full_piv_lu().solve(&b);
+    let x = k.partial_piv_lu().solve(&b);
     check_finite(x.as_ref(), "Kronecker solve").map_err(|_| TheoryError::Singular {
         what: "Kronecker matrix",
     })?;

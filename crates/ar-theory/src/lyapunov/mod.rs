@@ -197,12 +197,12 @@ pub(crate) fn refine(
     let mut c = symmetrize_if(solve(rhs), rhs);
     let (mut r, mut res) = residual(c.as_ref());
     for _ in 0..2 {
-        if !(res > REFINE_TARGET) {
+        if res.is_nan() || res <= REFINE_TARGET {
             break;
         }
         let c2 = symmetrize_if(&c + solve(r.as_ref()), rhs);
         let (r2, res2) = residual(c2.as_ref());
-        if !(res2 < res) {
+        if res2.is_nan() || res2 >= res {
             break;
         }
         (c, r, res) = (c2, r2, res2);
