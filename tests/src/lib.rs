@@ -15,7 +15,7 @@ pub fn normal_quantile(p: f64) -> f64 {
         -3.969683028665376e1,
         2.209460984245205e2,
         -2.759285104469687e2,
-        1.383577518672690e2,
+        1.38357751867269e2,
         -3.066479806614716e1,
         2.506628277459239,
     ];
@@ -167,19 +167,6 @@ pub fn assert_agrees(name: &str, checks: &[Check], batches: usize) {
     );
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantiles() {
-        assert!((normal_quantile(0.975) - 1.959964).abs() < 1e-5);
-        assert!((normal_quantile(1e-6) + 4.753424).abs() < 1e-5);
-        // t_{30}, 0.9995: 3.646.
-        assert!((t_quantile(0.9995, 30.0) - 3.646).abs() < 0.01);
-    }
-}
-
 /// Run `sim` for `burn_in` steps, then `steps` steps sampling every `sample_every`, and
 /// return the statistics cut into `batches` batches (the first `dim` observables).
 pub fn measure(
@@ -249,4 +236,17 @@ pub fn seed(base: u64) -> u64 {
         .and_then(|s| s.parse::<u64>().ok())
         .unwrap_or(0);
     base.wrapping_add(off.wrapping_mul(1_000_003))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles() {
+        assert!((normal_quantile(0.975) - 1.959964).abs() < 1e-5);
+        assert!((normal_quantile(1e-6) + 4.753424).abs() < 1e-5);
+        // t_{30}, 0.9995: 3.646.
+        assert!((t_quantile(0.9995, 30.0) - 3.646).abs() < 0.01);
+    }
 }

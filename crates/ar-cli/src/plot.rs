@@ -88,7 +88,7 @@ fn profile_figure(
     };
 
     let mut a = XyPanel {
-        title: format!("(a) mean {name}"),
+        title: format!("(a) mean {name} ⟨δρᵢ²⟩ ρ₀ Δx τ ± × − ⟨v⟩ δv_i δv_j"),
         x_label: x_label.into(),
         y_label: mean_label.into(),
         vlines: vlines.clone(),

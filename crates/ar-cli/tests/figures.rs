@@ -51,7 +51,8 @@ sample_every = 2
 "#;
 
 fn arsim(args: &[&str]) {
-    let cli = Cli::try_parse_from(std::iter::once("arsim").chain(args.iter().copied())).expect("arguments");
+    let cli = Cli::try_parse_from(std::iter::once("arsim").chain(args.iter().copied()))
+        .expect("arguments");
     dispatch(cli).expect("command runs");
 }
 
@@ -60,7 +61,10 @@ fn assert_picture(dir: &Path, stem: &str) {
     assert!(png.len() > 1000, "{stem}.png is {} bytes", png.len());
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is a PNG");
     let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).expect("svg written");
-    assert!(svg.len() > 1000 && svg.contains("<svg") && svg.trim_end().ends_with("</svg>"), "{stem}.svg");
+    assert!(
+        svg.len() > 1000 && svg.contains("<svg") && svg.trim_end().ends_with("</svg>"),
+        "{stem}.svg"
+    );
 }
 
 fn no_temporaries(dir: &Path) {
@@ -99,7 +103,12 @@ fn plot_run_draws_a_train_run_and_a_theory_folder() {
     let dcfg = tmp.path().join("tiny.toml");
     std::fs::write(&dcfg, TINY_DIFFUSION).unwrap();
     let th = tmp.path().join("theory");
-    arsim(&["theory", dcfg.to_str().unwrap(), "--out", th.to_str().unwrap()]);
+    arsim(&[
+        "theory",
+        dcfg.to_str().unwrap(),
+        "--out",
+        th.to_str().unwrap(),
+    ]);
     plot_run(&th).expect("plots");
     assert_picture(&th, "density");
 }
@@ -120,8 +129,16 @@ fn shipped_figure_configs_match_the_files_and_resolve() {
         let on_disk = std::fs::read_to_string(root.join(s.file)).expect("shipped file exists");
         assert_eq!(on_disk, s.text, "{} differs from the embedded copy", s.file);
         let (cfg, _) = s.load().expect("resolves");
-        assert!(s.quick_steps < cfg.time.steps, "{}: quick must be shorter", s.file);
-        assert!(s.quick_steps / cfg.time.sample_every >= 1000, "{}: quick too short for 32 batches", s.file);
+        assert!(
+            s.quick_steps < cfg.time.steps,
+            "{}: quick must be shorter",
+            s.file
+        );
+        assert!(
+            s.quick_steps / cfg.time.sample_every >= 1000,
+            "{}: quick too short for 32 batches",
+            s.file
+        );
     }
 }
 

@@ -7,6 +7,7 @@ use ar_core::{Fill, Grid};
 use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
 use proptest::prelude::*;
 
+#[allow(clippy::too_many_arguments)]
 fn system(
     cells: usize,
     a: usize,

@@ -159,7 +159,11 @@ impl Ran {
 /// before anything runs or is written; otherwise a run or write failure.
 pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
     if !NAMES.contains(&name) {
-        return Err(ConfigError(format!("unknown figure {name:?}: expected one of {}", NAMES.join(", "))).into());
+        return Err(ConfigError(format!(
+            "unknown figure {name:?}: expected one of {}",
+            NAMES.join(", ")
+        ))
+        .into());
     }
     let start = std::time::Instant::now();
     println!("{name}: {} variant", if quick { "quick" } else { "full" });

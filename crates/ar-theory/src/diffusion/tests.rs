@@ -205,6 +205,10 @@ fn deterministic_lattice_hybrid_variance_deficit() {
     let scale = 1000.0 / sys.grid.dx();
     let v: Vec<f64> = th.variance().iter().map(|x| x / scale).collect();
     assert!(max_abs_diff(&th.mean, &[1000.0; 20]) < 1e-9);
+    eprintln!(
+        "deterministic hybrid var/(rho/dx): cell0 {:.4} cell9 {:.4} cell10 {:.4} cell19 {:.4}",
+        v[0], v[9], v[10], v[19]
+    );
     assert!(v[19] < 0.1, "deep continuum {}", v[19]);
     assert!(
         v[9] < 0.95 && v[9] > 0.3,
@@ -434,4 +438,29 @@ fn gaussian_walkers() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+/// The rounded handshake's `f (1 - f)` is the one nonlinearity: its two approximations
+/// (`1/6`, or at the mean with `rho dx = 50` so `f = 0`) bound the effect, which is
+/// `lambda^2 / 6` per step in the injection variance, a fraction of a percent of `rho/dx`.
+#[test]
+fn rounded_handshake_approximation_is_small() {
+    let mut l = hybrid(ContinuumKind::Stochastic, Scheme::Explicit, 0..10);
+    l.handshake = Fill::Rounded;
+    let sys = system(20, 0.025, (1000.0, 1000.0), l);
+    let uni = diffusion(&sys).unwrap();
+    let at = diffusion_with(
+        &sys,
+        &Options {
+            rounded_handshake: RoundedHandshake::AtMean,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let scale = 1000.0 / sys.grid.dx();
+    let d = max_abs_diff(&uni.cov, &at.cov) / scale;
+    eprintln!("rounded handshake: max |C(1/6) - C(f(1-f) at mean)| = {d:e} rho/dx");
+    assert!(d > 0.0 && d < 1e-3, "{d}");
+    // Sub-Poisson handshake: the interface particle cell's variance is below rho/dx.
+    assert!(uni.cov_at(9, 9) < scale);
 }
