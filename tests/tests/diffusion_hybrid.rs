@@ -11,7 +11,12 @@ use ar_core::system::{ContinuumKind as C, Coupling, DiffusionSystem, ParticleKin
 use ar_coupling::{diffusion::DiffusionRun, Streams};
 use ar_validation::*;
 
-const BATCHES: u64 = 64;
+// 32 batches, each at least ~25 relaxation times of the slowest mode (1/(4 lambda
+// sin^2(pi/(2(M+1)))) ~ 1800 steps here): shorter batches underestimate the error of the
+// means by a few per cent (the batch-means bias ~ tau/b), which a seed sweep showed as
+// too many |z| near the threshold. Student-t with 31 degrees of freedom covers the
+// remaining uncertainty of the error estimate.
+const BATCHES: u64 = 32;
 
 struct Case {
     name: &'static str,
@@ -59,7 +64,7 @@ fn stochastic_hybrid_equilibrium_explicit() {
             block: 0..10,
         },
         101,
-        1_500_000,
+        3_000_000,
     );
 }
 
@@ -88,7 +93,7 @@ fn deterministic_hybrid_equilibrium_explicit() {
         th.cov[0] > 0.9 * rdx,
         "far from the interface the particles are nearly Poisson"
     );
-    check(c, 102, 1_500_000);
+    check(c, 102, 3_000_000);
 }
 
 #[test]
@@ -103,7 +108,7 @@ fn stochastic_hybrid_gradient_explicit() {
             block: 0..10,
         },
         103,
-        1_500_000,
+        3_000_000,
     );
 }
 
@@ -119,7 +124,7 @@ fn deterministic_hybrid_gradient_explicit() {
             block: 0..10,
         },
         104,
-        1_500_000,
+        3_000_000,
     );
 }
 
@@ -135,7 +140,7 @@ fn reflux_k1_crank_nicolson_stochastic() {
             block: 0..10,
         },
         105,
-        1_500_000,
+        3_000_000,
     );
 }
 
@@ -151,7 +156,7 @@ fn reflux_k4_crank_nicolson_stochastic() {
             block: 0..10,
         },
         106,
-        400_000,
+        800_000,
     );
 }
 
@@ -167,7 +172,7 @@ fn reflux_k4_crank_nicolson_deterministic_gradient() {
             block: 0..10,
         },
         107,
-        400_000,
+        800_000,
     );
 }
 
@@ -183,7 +188,7 @@ fn particle_block_in_the_middle() {
             block: 6..14,
         },
         108,
-        1_500_000,
+        3_000_000,
     );
     check(
         Case {
@@ -195,7 +200,7 @@ fn particle_block_in_the_middle() {
             block: 6..14,
         },
         109,
-        1_500_000,
+        3_000_000,
     );
 }
 
@@ -224,7 +229,7 @@ fn gaussian_deterministic_hybrid_follows_the_half_stochastic_stand_in() {
     let seed = ar_validation::seed(201);
     let mut sim = DiffusionRun::new(&sys, seed, 0).unwrap();
     let mut rngs = Streams::new(seed, 0);
-    let stats = measure(&mut sim, &mut rngs, 20_000, 600_000, 4, BATCHES);
+    let stats = measure(&mut sim, &mut rngs, 20_000, 1_200_000, 4, BATCHES);
     let t = stats.total();
     let m = 20;
     let rdx = 1000.0 / 0.05;

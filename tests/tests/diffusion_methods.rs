@@ -8,7 +8,12 @@ use ar_core::system::{ContinuumKind as C, ParticleKind as P, Scheme};
 use ar_coupling::{diffusion::DiffusionRun, Streams};
 use ar_validation::*;
 
-const BATCHES: u64 = 64;
+// 32 batches, each at least ~25 relaxation times of the slowest mode (1/(4 lambda
+// sin^2(pi/(2(M+1)))) ~ 1800 steps here): shorter batches underestimate the error of the
+// means by a few per cent (the batch-means bias ~ tau/b), which a seed sweep showed as
+// too many |z| near the threshold. Student-t with 31 degrees of freedom covers the
+// remaining uncertainty of the error estimate.
+const BATCHES: u64 = 32;
 
 fn run(
     sys: &ar_core::system::DiffusionSystem,
@@ -86,12 +91,12 @@ fn explicit_equilibrium(lambda: f64, seed: u64, steps: u64) {
 
 #[test]
 fn explicit_pde_equilibrium_excess_at_lambda_0_025() {
-    explicit_equilibrium(0.025, 11, 6_000_000);
+    explicit_equilibrium(0.025, 11, 12_000_000);
 }
 
 #[test]
 fn explicit_pde_equilibrium_excess_at_lambda_0_1() {
-    explicit_equilibrium(0.1, 12, 2_000_000);
+    explicit_equilibrium(0.1, 12, 4_000_000);
 }
 
 #[test]
@@ -108,7 +113,7 @@ fn crank_nicolson_pde_is_poisson_and_uncorrelated() {
                 "theory CN variance"
             );
         }
-        let stats = run(&sys, seed, 2_000_000, 2);
+        let stats = run(&sys, seed, 4_000_000, 2);
         let checks = moment_checks(&stats, &th.mean, &th.cov, true);
         assert_agrees(
             &format!("Crank-Nicolson stochastic PDE, lambda = {lambda}"),
@@ -139,22 +144,22 @@ fn walkers(kind: P, left: f64, right: f64, seed: u64, steps: u64) {
 
 #[test]
 fn lattice_walkers_equal_reservoirs() {
-    walkers(P::LatticeWalkers, 1000.0, 1000.0, 31, 1_500_000);
+    walkers(P::LatticeWalkers, 1000.0, 1000.0, 31, 3_000_000);
 }
 
 #[test]
 fn lattice_walkers_unequal_reservoirs() {
-    walkers(P::LatticeWalkers, 500.0, 1500.0, 32, 1_500_000);
+    walkers(P::LatticeWalkers, 500.0, 1500.0, 32, 3_000_000);
 }
 
 #[test]
 fn gaussian_walkers_equal_reservoirs() {
-    walkers(P::GaussianWalkers, 1000.0, 1000.0, 41, 600_000);
+    walkers(P::GaussianWalkers, 1000.0, 1000.0, 41, 1_200_000);
 }
 
 #[test]
 fn gaussian_walkers_unequal_reservoirs() {
-    walkers(P::GaussianWalkers, 500.0, 1500.0, 42, 600_000);
+    walkers(P::GaussianWalkers, 500.0, 1500.0, 42, 1_200_000);
 }
 
 #[test]

@@ -57,6 +57,22 @@ pub enum Command {
         /// Config file (TOML).
         config: PathBuf,
     },
+    /// Reproduce one of the article's figures (fig3, fig6, fig7) with theory overlaid.
+    Figure {
+        /// `fig3`, `fig6` or `fig7`.
+        name: String,
+        /// Output folder (default out/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// A short run (under a minute) instead of the full one.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Redraw the plots of a finished run from its files.
+    Plot {
+        /// A folder written by `arsim run`, `theory` or `merge`.
+        dir: PathBuf,
+    },
     /// Merge the output folders of runs over disjoint replica slices (`--replicas A..B`)
     /// into exactly the statistics of one run over the whole range.
     Merge {
@@ -130,7 +146,19 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let res = run::run(&sys, &opt)?;
             let files = run_files(&cfg, &sys, &opt, &res, &th)?;
             files.write(&dir)?;
+            crate::plot::plot_run(&dir).context("drawing the plots")?;
             report_run(&dir, &res, &th);
+            Ok(())
+        }
+        Command::Figure { name, out, quick } => {
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+            crate::figure::figure(&name, &dir, quick)?;
+            println!("figure {name} written to {}", dir.display());
+            Ok(())
+        }
+        Command::Plot { dir } => {
+            crate::plot::plot_run(&dir)?;
+            println!("plots written to {}", dir.display());
             Ok(())
         }
         Command::Merge { shards, out } => {

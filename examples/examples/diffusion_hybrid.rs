@@ -1,0 +1,74 @@
+//! Compose a hybrid by hand: lattice walkers on cells 1..10, a fluctuating Crank–Nicolson
+//! PDE on 11..20, refluxing with the continuum taking 4 particle steps per step. Run it,
+//! then hold its variance profile against the exact theory of the same system.
+
+use ar_core::seed::{stream, Component};
+use ar_core::stats::CovarianceStats;
+use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+use ar_core::{Fill, Grid};
+use ar_coupling::diffusion::Hybrid;
+use ar_particles::{LatticeWalkers, WalkerParams};
+use ar_spde::{Diffusion, DiffusionParams};
+
+fn main() {
+    let (cells, interface, rho, k) = (20, 10, 1000.0, 4);
+    let grid = Grid::new(cells, 1.0).expect("grid");
+    let dx = grid.dx();
+    let dt = 0.025 * dx * dx; // particle step: lambda = 0.025
+    // The particle block: its right end is the handshake (Poisson fill).
+    let walkers = WalkerParams { cells: interface, dx, diffusion: 1.0, dt, left_fill: Fill::Poisson, right_fill: Fill::Poisson };
+    let mut init = stream(7, 0, Component::Initial);
+    let particles = LatticeWalkers::new(walkers, &[rho; 10], Fill::Poisson, &mut init).expect("walkers");
+    // The continuum block steps K dt.
+    let pde = DiffusionParams::stochastic(cells - interface, dx, 1.0, k as f64 * dt, Scheme::CrankNicolson);
+    let continuum = Diffusion::new(pde, &[rho; 10]).expect("pde");
+    let mut hybrid: Hybrid<LatticeWalkers, Diffusion> =
+        Hybrid::new(Some(particles), 0..interface, None, Some(continuum), rho, rho, Coupling::Reflux, k).expect("hybrid");
+
+    let (mut rp, mut rc) = (stream(7, 0, Component::Particles), stream(7, 0, Component::Continuum));
+    let steps = ar_examples::steps(200_000);
+    let mut stats = CovarianceStats::new(cells, CovarianceStats::batch_len_for(steps, 32));
+    let mut x = vec![0.0; cells];
+    for _ in 0..5_000 {
+        hybrid.step(&mut rp, &mut rc);
+    }
+    for _ in 0..steps {
+        hybrid.step(&mut rp, &mut rc);
+        hybrid.densities(&mut x);
+        stats.push(&x);
+    }
+    stats.finish();
+
+    // The same system as a description, for the theory.
+    let sys = DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: rho,
+        right_density: rho,
+        dt,
+        layout: Layout {
+            particle: ParticleKind::LatticeWalkers,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            particle_cells: 0..interface,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::Reflux,
+            substeps: k,
+        },
+    };
+    let th = ar_theory::diffusion::diffusion(&sys).expect("exact theory");
+    let rdx = rho / dx;
+    println!("cell  var/(rho/dx)  +- err   theory   z");
+    let mut worst: f64 = 0.0;
+    for i in 0..cells {
+        let v = stats.cov(i, i);
+        let t = th.cov[i * cells + i];
+        let z = (v.value - t) / v.err;
+        worst = worst.max(z.abs());
+        println!("{:4}  {:.4}  {:.4}  {:.4}  {:+.2}", i + 1, v.value / rdx, v.err / rdx, t / rdx, z);
+    }
+    let b = hybrid.balance();
+    println!("max |z| = {worst:.2}; mass discrepancy {:.2e} of {:.0} moved", b.discrepancy(), b.left_in + b.right_in);
+}
