@@ -8,13 +8,16 @@
 
 use rand::SeedableRng;
 pub use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
 
-/// The workspace's random generator.
+/// The workspace's random generator. Its state (four `u64`) serializes exactly (the
+/// `serde` feature of `rand_xoshiro`), so a checkpointed stream resumes with the same bits.
 pub type SimRng = Xoshiro256PlusPlus;
 
 /// Which part of a run a stream feeds: separate parts never share a stream, so adding
 /// draws to one part does not shift the others.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Component {
     /// Initial state.
     Initial,

@@ -169,7 +169,12 @@ pub struct Estimate {
 
 /// Streaming mean and covariance of a vector observable, cut into batches of `batch_len`
 /// samples for batch-means errors, and mergeable across replicas.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Serializes completely, including the samples buffered but not yet folded in (the first
+/// `rows` rows of the block buffer), so that a restored accumulator folds the same blocks
+/// and gives bit-identical results after further pushes.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "CovarianceState")]
 pub struct CovarianceStats {
     dim: usize,
     batch_len: u64,
@@ -177,11 +182,87 @@ pub struct CovarianceStats {
     batches: Vec<Moments>,
     /// The batch being filled.
     current: Moments,
-    /// Buffered samples not yet folded into `current`, row-major.
-    #[serde(skip)]
+    /// Buffered samples not yet folded into `current`, row-major: `BLOCK x dim` once the
+    /// first sample arrived, of which the first `rows` rows hold data (the rest is stale).
     block: Vec<f64>,
-    #[serde(skip)]
+    /// Buffered rows, `< BLOCK` between pushes.
     rows: usize,
+}
+
+/// The serialized form of [`CovarianceStats`]: the block buffer cut to its `rows` rows.
+#[derive(Serialize)]
+struct CovarianceView<'a> {
+    dim: usize,
+    batch_len: u64,
+    batches: &'a [Moments],
+    current: &'a Moments,
+    block: &'a [f64],
+    rows: usize,
+}
+
+/// What [`CovarianceStats`] is restored from (see [`CovarianceView`]).
+#[derive(Deserialize)]
+struct CovarianceState {
+    dim: usize,
+    batch_len: u64,
+    batches: Vec<Moments>,
+    current: Moments,
+    block: Vec<f64>,
+    rows: usize,
+}
+
+impl Serialize for CovarianceStats {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        CovarianceView {
+            dim: self.dim,
+            batch_len: self.batch_len,
+            batches: &self.batches,
+            current: &self.current,
+            block: &self.block[..self.rows * self.dim],
+            rows: self.rows,
+        }
+        .serialize(s)
+    }
+}
+
+impl TryFrom<CovarianceState> for CovarianceStats {
+    type Error = String;
+
+    fn try_from(c: CovarianceState) -> Result<Self, String> {
+        let d = c.dim;
+        if c.batch_len == 0 || c.rows >= BLOCK || c.block.len() != c.rows * d {
+            return Err(format!(
+                "inconsistent statistics: batch_len = {}, {} buffered rows, {} buffered values for dim {d}",
+                c.batch_len,
+                c.rows,
+                c.block.len()
+            ));
+        }
+        if let Some(m) = c
+            .batches
+            .iter()
+            .chain([&c.current])
+            .find(|m| m.mean.len() != d || m.m2.len() != d * d)
+        {
+            return Err(format!(
+                "moments of dimension {} in statistics of dimension {d}",
+                m.mean.len()
+            ));
+        }
+        // `push` allocates the buffer on the first sample; rows past `rows` are scratch.
+        let mut block = c.block;
+        if c.rows > 0 {
+            block.resize(BLOCK * d, 0.0);
+        }
+        Ok(Self {
+            dim: d,
+            batch_len: c.batch_len,
+            batches: c.batches,
+            current: c.current,
+            block,
+            rows: c.rows,
+        })
+    }
 }
 
 impl CovarianceStats {

@@ -12,11 +12,15 @@ use ar_core::{ContinuumMethod, Crossings, Edge, Fill, ParticleMethod};
 use ar_particles::{GaussianWalkers, LatticeWalkers, WalkerParams};
 use ar_spde::{Diffusion, DiffusionParams};
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
 /// A particle block and the continuum blocks beside it, stepped in the order of the chosen
 /// coupling.
-#[derive(Debug, Clone)]
+///
+/// Serializes every block and the books (a checkpoint; pair it with the run's
+/// [`Streams`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Hybrid<P, C> {
     particles: Option<P>,
     /// Global cells of the particle block (empty without particles).
@@ -263,7 +267,10 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
 }
 
 /// A diffusion system of any layout, built from a [`DiffusionSystem`].
-#[derive(Debug, Clone)]
+///
+/// Serializes its whole state: serialize it with the run's [`Streams`] mid-way, restore
+/// both, and the continued run is bit-identical to one never interrupted.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum DiffusionRun {
     /// Lattice walkers (or no particles) with continuum blocks.
     Lattice(Hybrid<LatticeWalkers, Diffusion>),

@@ -19,10 +19,14 @@ pub use error::CouplingError;
 pub use register::{FluxRegister, MassBalance};
 
 use ar_core::seed::{stream, Component, SimRng};
+use serde::{Deserialize, Serialize};
 
 /// The random streams of one replica: one per component, so that drawing more numbers in
 /// one part never shifts another part.
-#[derive(Debug, Clone)]
+///
+/// Serializes the generators' states exactly: a run checkpointed together with its streams
+/// resumes with the same bits.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Streams {
     /// Particle moves, reservoir and handshake fills.
     pub particles: SimRng,

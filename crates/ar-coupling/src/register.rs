@@ -52,7 +52,7 @@ impl MassBalance {
 /// reset at the start of a continuum step, receives the continuum's own transfer through
 /// the interface and the particles' transfers over the substeps, and yields the correction
 /// `particles - continuum` to apply to the continuum cell next to the interface.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FluxRegister {
     continuum: f64,
     particles: f64,

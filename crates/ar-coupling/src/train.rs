@@ -31,6 +31,7 @@ use ar_core::Fill;
 use ar_particles::trains::{EndReservoir, TrainCrossings, Trains};
 use ar_spde::train::{TrainContinuum, TrainEdge, TrainTransfer};
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::ops::Range;
 
@@ -40,7 +41,7 @@ type Transfer = (f64, f64);
 
 /// The momentum books of a train run: total momentum = `sum N_i v_i` of the particle trains
 /// plus `sum p_i` of the continuum trains.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct MomentumBalance {
     /// Total momentum at construction.
     pub initial: f64,
@@ -69,7 +70,10 @@ impl MomentumBalance {
 }
 
 /// A train-model run of any layout: particle block, continuum blocks, books.
-#[derive(Debug, Clone)]
+///
+/// Serializes its whole state: serialize it with the run's [`Streams`] mid-way, restore
+/// both, and the continued run is bit-identical to one never interrupted.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainRun {
     particles: Option<Trains>,
     block: Range<usize>,

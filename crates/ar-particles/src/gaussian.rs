@@ -6,6 +6,7 @@ use crate::{ParticleError, WalkerParams};
 use ar_core::{Crossings, Fill, ParticleMethod};
 use rand::Rng;
 use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
 
 /// Walkers at real positions in `[0, n dx)`; each step every walker moves by
 /// `sigma N(0, 1)`, `sigma = sqrt(2 D dt)`.
@@ -21,7 +22,10 @@ use rand_distr::StandardNormal;
 /// left band cells `k = 0..nb` outwards (count, then per walker a uniform and a normal),
 /// then the right band likewise. Leavers are removed by stable compaction and joiners
 /// appended, so storage order is deterministic.
-#[derive(Debug, Clone)]
+///
+/// Serializes every walker position in storage order (the order of the normal draws), so a
+/// restored block continues with the same bits; the reservoir samplers are rebuilt.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GaussianWalkers {
     params: WalkerParams,
     sigma: f64,

@@ -5,6 +5,7 @@ use crate::walkers::{BinomialTable, FillSampler};
 use crate::{ParticleError, WalkerParams};
 use ar_core::{Crossings, Fill, ParticleMethod};
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
 /// Walkers on the lattice of cell centres: in one step of `dt` every walker hops right with
 /// probability `lambda = D dt / dx^2`, left with probability `lambda`, or stays.
@@ -20,7 +21,11 @@ use rand::Rng;
 ///
 /// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `R_i, L_i` for
 /// `i = 0..n`; a draw whose count is `0` is skipped.
-#[derive(Debug, Clone)]
+///
+/// Serializes its parameters, counts and hop probabilities; the cached samplers are rebuilt on restore and
+/// draw the same bits (see `FillSampler` and `BinomialTable`), so a restored block continues
+/// exactly as the original would have.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LatticeWalkers {
     params: WalkerParams,
     lambda: f64,

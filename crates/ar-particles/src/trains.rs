@@ -27,6 +27,7 @@ use crate::ParticleError;
 use ar_core::Crossings;
 use rand::Rng;
 use rand_distr::{Distribution, Exp1};
+use serde::{Deserialize, Serialize};
 
 /// What lies beyond one end face of a train block during a step: a platform (fixed count
 /// and velocity, refilled immediately) or the handshake train of a continuum block.
@@ -76,7 +77,7 @@ impl TrainCrossings {
 }
 
 /// Direction bits drawn 64 at a time (one `u64` per 64 events).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 struct Bits {
     word: u64,
     left: u32,
@@ -96,6 +97,20 @@ impl Bits {
     }
 }
 
+/// Serde for an `f64` that may be `NaN`: as `None`, so that formats without `NaN` (JSON)
+/// round-trip it.
+mod nan_as_none {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub(super) fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        (!x.is_nan()).then_some(*x).serialize(s)
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
 /// Uniform integer in `0..n` (`n >= 1`) by Lemire's multiply-and-reject: exact, one
 /// 128-bit product and almost never a second draw.
 #[inline(always)]
@@ -111,14 +126,20 @@ fn uniform_below<R: Rng + ?Sized>(n: u64, rng: &mut R) -> u64 {
 }
 
 /// The event-driven train block.
-#[derive(Debug, Clone)]
+///
+/// Serializes its whole state: the passenger-to-train slots in their order (which a
+/// uniform pick indexes), the carried clock remainder `pending` and the unused direction
+/// bits, so that a restored block continues with the same events.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Trains {
     tau: f64,
     counts: Vec<u64>,
     velocities: Vec<f64>,
     /// One slot per train passenger: the train it rides (`u32`, so the array stays small).
     owner: Vec<u32>,
-    /// Unit-rate exponential still to run before the next event (carried across steps).
+    /// Unit-rate exponential still to run before the next event (carried across steps);
+    /// `NaN` before the first step, serialized as `null`.
+    #[serde(with = "nan_as_none")]
     pending: f64,
     bits: Bits,
     events: u64,

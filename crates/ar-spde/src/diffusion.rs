@@ -5,13 +5,20 @@ use crate::{explicit, DiffusionParams, SpdeError};
 use ar_core::system::Scheme;
 use ar_core::{ContinuumMethod, Edge};
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
 /// A finite-volume diffusion block, deterministic or fluctuating, explicit or
 /// Crank–Nicolson (SPEC §3; the exact step is docs/algorithms.md "Continuum diffusion").
 ///
 /// Built once by [`Diffusion::new`], which validates everything; a
 /// [`step`](ContinuumMethod::step) never fails and never allocates.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serializes its parameters, densities and negative-event count; restoring validates them
+/// as [`Diffusion::new`] does and rebuilds the coefficients and the Crank–Nicolson factors,
+/// which are deterministic functions of the parameters (the same bits), so a restored block
+/// steps exactly as the original.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "DiffusionState")]
 pub struct Diffusion {
     params: DiffusionParams,
     coeffs: Coeffs,
@@ -20,6 +27,43 @@ pub struct Diffusion {
     /// `Some` for the Crank–Nicolson scheme.
     cn: Option<CrankNicolson>,
     negative: u64,
+}
+
+/// The serialized form of [`Diffusion`]: what the step reads that is not rebuilt.
+#[derive(Serialize)]
+struct DiffusionView<'a> {
+    params: &'a DiffusionParams,
+    rho: &'a [f64],
+    negative: u64,
+}
+
+/// What a [`Diffusion`] is restored from (see [`DiffusionView`]).
+#[derive(Deserialize)]
+struct DiffusionState {
+    params: DiffusionParams,
+    rho: Vec<f64>,
+    negative: u64,
+}
+
+impl Serialize for Diffusion {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        DiffusionView {
+            params: &self.params,
+            rho: &self.rho,
+            negative: self.negative,
+        }
+        .serialize(s)
+    }
+}
+
+impl TryFrom<DiffusionState> for Diffusion {
+    type Error = SpdeError;
+
+    fn try_from(s: DiffusionState) -> Result<Self, SpdeError> {
+        let mut d = Diffusion::new(s.params, &s.rho)?;
+        d.negative = s.negative;
+        Ok(d)
+    }
 }
 
 impl Diffusion {

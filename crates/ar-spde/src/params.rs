@@ -1,12 +1,13 @@
 use crate::SpdeError;
 use ar_core::system::Scheme;
+use serde::{Deserialize, Serialize};
 
 /// Parameters of one continuum diffusion block (SPEC §3, docs/algorithms.md "Continuum
 /// diffusion").
 ///
 /// The block has `cells` cells numbered locally `0..cells` and `cells + 1` faces; face `f`
 /// separates cells `f - 1` and `f`, faces `0` and `cells` are its end faces.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiffusionParams {
     /// Number of cells `n` of the block.
     pub cells: usize,

@@ -19,6 +19,7 @@
 use crate::SpdeError;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
 
 /// What lies beyond one end face of a train continuum block during one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,7 +58,9 @@ pub struct TrainTransfer {
 }
 
 /// A block of continuum trains.
-#[derive(Debug, Clone)]
+///
+/// Serializes its whole state (the face-flux buffers are scratch, rewritten every step).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainContinuum {
     rdt: f64,
     dt: f64,

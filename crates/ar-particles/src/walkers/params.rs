@@ -1,10 +1,11 @@
 use crate::ParticleError;
 use ar_core::Fill;
+use serde::{Deserialize, Serialize};
 
 /// Parameters of a walker block (Gaussian or lattice walkers): `cells` cells of width `dx`,
 /// diffusion coefficient `D`, step `dt`, and the fill rule of the reservoir (or handshake)
 /// cell beyond each end face.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WalkerParams {
     /// Number of cells of the block.
     pub cells: usize,

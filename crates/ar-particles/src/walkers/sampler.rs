@@ -5,12 +5,17 @@ use super::btrs::btrs;
 use ar_core::Fill;
 use rand::Rng;
 use rand_distr::{Binomial, Distribution, Poisson};
+use serde::{Deserialize, Serialize};
 
 /// `Fill::sample` with the Poisson sampler kept while the mean repeats.
 ///
 /// Draws the same numbers from the same generator as [`Fill::sample`] (same distribution,
 /// same bits): only the cost differs.
-#[derive(Debug, Clone)]
+///
+/// Serializes as its fill rule alone: the cached sampler is a pure function of the mean, so
+/// a restored sampler that rebuilds it on its first call draws the same bits.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(from = "Fill", into = "Fill")]
 pub(crate) struct FillSampler {
     fill: Fill,
     mean: f64,
@@ -57,6 +62,18 @@ impl FillSampler {
     }
 }
 
+impl From<Fill> for FillSampler {
+    fn from(fill: Fill) -> Self {
+        Self::new(fill)
+    }
+}
+
+impl From<FillSampler> for Fill {
+    fn from(s: FillSampler) -> Self {
+        s.fill
+    }
+}
+
 /// `Bin(n, p)` for a fixed `p` and varying `n`.
 ///
 /// While `n min(p, 1-p) < 10` the draw is rand_distr's inversion (BINV), whose set-up
@@ -64,7 +81,12 @@ impl FillSampler {
 /// [`TABLE_MAX`] those samplers are built once and looked up (table and fresh sampler are
 /// the same value, so the draws are identical). Beyond, [`btrs`] (transformed rejection,
 /// about half the cost of rand_distr's BTPE and a set-up of one square root).
-#[derive(Debug, Clone)]
+///
+/// Serializes as `p` alone and is rebuilt by [`BinomialTable::new`] on restore: everything
+/// else is a deterministic function of `p` (and `ln q/(1-q)` is `-inf` for `p` = 0 or 1,
+/// which JSON could not hold).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "f64", into = "f64")]
 pub(crate) struct BinomialTable {
     p: f64,
     /// `min(p, 1 - p)` and whether `p` was flipped to it.
@@ -121,6 +143,24 @@ impl BinomialTable {
         } else {
             k
         }
+    }
+}
+
+impl TryFrom<f64> for BinomialTable {
+    type Error = String;
+
+    fn try_from(p: f64) -> Result<Self, String> {
+        if (0.0..=1.0).contains(&p) {
+            Ok(Self::new(p))
+        } else {
+            Err(format!("binomial probability {p} outside [0, 1]"))
+        }
+    }
+}
+
+impl From<BinomialTable> for f64 {
+    fn from(t: BinomialTable) -> Self {
+        t.p
     }
 }
 
