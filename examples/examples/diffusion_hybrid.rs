@@ -15,17 +15,43 @@ fn main() {
     let grid = Grid::new(cells, 1.0).expect("grid");
     let dx = grid.dx();
     let dt = 0.025 * dx * dx; // particle step: lambda = 0.025
-    // The particle block: its right end is the handshake (Poisson fill).
-    let walkers = WalkerParams { cells: interface, dx, diffusion: 1.0, dt, left_fill: Fill::Poisson, right_fill: Fill::Poisson };
+                              // The particle block: its right end is the handshake (Poisson fill).
+    let walkers = WalkerParams {
+        cells: interface,
+        dx,
+        diffusion: 1.0,
+        dt,
+        left_fill: Fill::Poisson,
+        right_fill: Fill::Poisson,
+    };
     let mut init = stream(7, 0, Component::Initial);
-    let particles = LatticeWalkers::new(walkers, &[rho; 10], Fill::Poisson, &mut init).expect("walkers");
+    let particles =
+        LatticeWalkers::new(walkers, &[rho; 10], Fill::Poisson, &mut init).expect("walkers");
     // The continuum block steps K dt.
-    let pde = DiffusionParams::stochastic(cells - interface, dx, 1.0, k as f64 * dt, Scheme::CrankNicolson);
+    let pde = DiffusionParams::stochastic(
+        cells - interface,
+        dx,
+        1.0,
+        k as f64 * dt,
+        Scheme::CrankNicolson,
+    );
     let continuum = Diffusion::new(pde, &[rho; 10]).expect("pde");
-    let mut hybrid: Hybrid<LatticeWalkers, Diffusion> =
-        Hybrid::new(Some(particles), 0..interface, None, Some(continuum), rho, rho, Coupling::Reflux, k).expect("hybrid");
+    let mut hybrid: Hybrid<LatticeWalkers, Diffusion> = Hybrid::new(
+        Some(particles),
+        0..interface,
+        None,
+        Some(continuum),
+        rho,
+        rho,
+        Coupling::Reflux,
+        k,
+    )
+    .expect("hybrid");
 
-    let (mut rp, mut rc) = (stream(7, 0, Component::Particles), stream(7, 0, Component::Continuum));
+    let (mut rp, mut rc) = (
+        stream(7, 0, Component::Particles),
+        stream(7, 0, Component::Continuum),
+    );
     let steps = ar_examples::steps(200_000);
     let mut stats = CovarianceStats::new(cells, CovarianceStats::batch_len_for(steps, 32));
     let mut x = vec![0.0; cells];
@@ -67,8 +93,19 @@ fn main() {
         let t = th.cov[i * cells + i];
         let z = (v.value - t) / v.err;
         worst = worst.max(z.abs());
-        println!("{:4}  {:.4}  {:.4}  {:.4}  {:+.2}", i + 1, v.value / rdx, v.err / rdx, t / rdx, z);
+        println!(
+            "{:4}  {:.4}  {:.4}  {:.4}  {:+.2}",
+            i + 1,
+            v.value / rdx,
+            v.err / rdx,
+            t / rdx,
+            z
+        );
     }
     let b = hybrid.balance();
-    println!("max |z| = {worst:.2}; mass discrepancy {:.2e} of {:.0} moved", b.discrepancy(), b.left_in + b.right_in);
+    println!(
+        "max |z| = {worst:.2}; mass discrepancy {:.2e} of {:.0} moved",
+        b.discrepancy(),
+        b.left_in + b.right_in
+    );
 }

@@ -3,7 +3,9 @@
 //! j = 6 with the theory.
 
 use ar_core::stats::CovarianceStats;
-use ar_core::system::{ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem};
+use ar_core::system::{
+    ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem,
+};
 use ar_core::Fill;
 use ar_coupling::{train::TrainRun, Simulation, Streams};
 
@@ -12,8 +14,14 @@ fn main() {
     let sys = TrainSystem {
         trains: m,
         tau: 1.0,
-        left: Platform { passengers: 100.0, velocity: -1.0 },
-        right: Platform { passengers: 100.0, velocity: 1.0 },
+        left: Platform {
+            passengers: 100.0,
+            velocity: -1.0,
+        },
+        right: Platform {
+            passengers: 100.0,
+            velocity: 1.0,
+        },
         dt: 0.05,
         layout: Layout {
             particle: ParticleKind::Trains,
@@ -48,6 +56,12 @@ fn main() {
     println!("i   <dv_i dv_6>  +- err     theory");
     for i in 0..m {
         let e = v.cov(i, j);
-        println!("{:2}  {:+.3e}  {:.1e}  {:+.3e}", i + 1, e.value, e.err, th.cov_v[(i, j)]);
+        println!(
+            "{:2}  {:+.3e}  {:.1e}  {:+.3e}",
+            i + 1,
+            e.value,
+            e.err,
+            th.cov_v[(i, j)]
+        );
     }
 }

@@ -5,5 +5,8 @@
 
 /// Number of steps an example runs: `default`, or the value of `AR_EXAMPLE_STEPS`.
 pub fn steps(default: u64) -> u64 {
-    std::env::var("AR_EXAMPLE_STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+    std::env::var("AR_EXAMPLE_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
 }

@@ -10,14 +10,13 @@
 //! `nbar = 200` the second-order delta-method excess of `<dv^2>` (~`3/nbar`, ~1 %) was
 //! resolved at 5 sigma with 10^6 samples, so `nbar >= 1000` here (~0.2 %, below the ~0.3 %
 //! errors of 5e5 samples). Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries
-//! (see `train_support.rs`). Seed from `TRAIN_SEED` (default 1).
+//! (see `common/mod.rs`). Seed from `TRAIN_SEED` (default 1).
 
-#[path = "train_support.rs"]
-mod support;
+mod common;
 
 use ar_core::system::ContinuumKind;
 use ar_theory::train::{discrete_continuum, layout_faces, linear_noise};
-use support::*;
+use common::*;
 
 fn seed() -> u64 {
     std::env::var("TRAIN_SEED")

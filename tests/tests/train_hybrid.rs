@@ -1,31 +1,48 @@
 //! Train-model hybrids (SPEC §5; the article's figures 6 and 7 at a smaller size):
-//! particle trains `0..5`, continuum trains `5..10`, `tau = 1`, platforms `(200, -1)` and
-//! `(600, +1)` (both gradients), Poisson handshakes, sampled once per `tau`.
+//! particle trains `0..5`, continuum trains `5..10`, `tau = 1`, platforms `(1000, -1)` and
+//! `(3000, +1)` (both gradients), Poisson handshakes, the article's step
+//! `dt = dt_max / 20 = 0.05 tau` (`lambda = r dt = 0.025`), sampled once per `tau`.
 //!
-//! - The stochastic hybrid (particles-first, and reflux with `K = 2`) is held against the
-//!   linear-noise theory of the particle system. Its explicit continuum differs from
-//!   continuous time by `O(lambda)`, `lambda = dt_c/(2 tau)` (passenger variances
-//!   `~(1 + lambda)`): the continuum step `dt_c = 0.0125` keeps that at 0.6 %, under the
-//!   ~1.2 % batch-means errors here (with `dt_c = 0.025` the 1.25 % excess was resolved at
-//!   ~5 sigma near the platform: the reflux run uses particle steps of `dt_c / 2`).
-//! - The deterministic hybrid is held against its linear stand-in: the half-stochastic
-//!   explicit continuum with noise on faces `0..=5` (the particle block's faces), in
-//!   discrete time. The ratio of its velocity-correlation amplitude `sum_ij <dv_i dv_j>`
-//!   to the full theory's is printed (the article: roughly one half).
+//! Every hybrid is held against its own exact discrete-time theory
+//! ([`ar_theory::train::discrete_hybrid`], what [`ar_theory::train::theory`] returns for a
+//! hybrid): the driver's step as an affine map with noise (Poisson handshake fills, the
+//! particle step as a linear jump process over `dt`, the explicit continuum with its
+//! `(1 + lambda)`-type excess, the measured crossings, the reflux register), then
+//! `C = A C A^T + Sigma`. The continuous-time particle theory (a) is printed alongside for
+//! the stochastic hybrid: at this `dt` the continuum side's passenger variances sit ~2.6 %
+//! above it (the defect the exact theory removes).
 //!
-//! Linear-noise and linearised-noise theories carry `O(1/nbar)` corrections (`nbar` 236 to
-//! 564 here): ~1 %, at or below one standard error. Thresholds: 5 sigma with batch-means
-//! errors, Bonferroni over the entries (see `train_support.rs`). Seed from `TRAIN_SEED`.
+//! - stochastic hybrid, particles-first, `dt = 0.05`;
+//! - stochastic hybrid, reflux `K = 2`, particle step `0.025`, continuum step `0.05`;
+//! - deterministic hybrid, particles-first, `dt = 0.05`; the ratio of its velocity-correlation
+//!   amplitude `sum_ij <dv_i dv_j>` to the full (pure-particle) theory's is printed (the
+//!   article: roughly one half), and its distance from the half-noise stand-in.
+//!
+//! Mean velocities are compared with the second-order delta method
+//! `<v> = pbar/nbar - <dn dp>/nbar^2 + pbar <dn^2>/nbar^3` (`mean_v2`; the leading order
+//! `pbar/nbar` is off by up to ~3 sigma at the train next to a platform, and printed).
+//! The theories linearise the momentum noise and `v = p/n` at the mean: `O(1/nbar)`
+//! corrections of the velocity statistics (the second-order delta method alone gives
+//! `<dv^2>` an excess ~`3/nbar`). With platforms `(200, 600)` that was 1.3 % at train 0,
+//! resolved at ~3 sigma with 3-4e5 samples (seeds 1-5); with `nbar` 1182 to 2818 here it is
+//! at most 0.25 %, ~0.4 of the ~0.65 % batch-means errors of 1.2e5 samples. The passenger
+//! statistics are exact, and the discrete-time excess over (a) (~2.7 % on the continuum
+//! side) is resolved at ~6 sigma.
+//!
+//! Thresholds: every entry (means of `n` and `v`, upper triangles of `<dn dn>` and
+//! `<dv dv>`: 130 entries) is `(measured - theory) / err`, `err` a batch-means error from 50
+//! batches (a Student t with 49 degrees of freedom); the threshold is the Bonferroni bound
+//! for a family-wise false-positive rate of `ALPHA = 1e-3` per test. Seed from
+//! `TRAIN_SEED` (default 1).
 
-#[path = "train_support.rs"]
-mod support;
+mod common;
 
-use ar_core::system::{ContinuumKind, Coupling};
+use ar_core::system::{ContinuumKind, Coupling, TrainSystem};
 use ar_coupling::Simulation;
 use ar_theory::train::{
-    discrete_continuum, half_noise_faces, linear_noise, theory, TrainTheoryKind,
+    discrete_hybrid, half_noise, linear_noise, theory, TrainMoments, TrainTheoryKind,
 };
-use support::*;
+use common::*;
 
 fn seed() -> u64 {
     std::env::var("TRAIN_SEED")
@@ -34,96 +51,171 @@ fn seed() -> u64 {
         .unwrap_or(1)
 }
 
-const M: usize = 10;
-const I: usize = 5;
-const DT: f64 = 0.0125;
-const EVERY: u64 = 80; // one sample per tau
-const BURN: u64 = 16_000; // 200 tau
-
-fn base() -> ar_core::system::TrainSystem {
-    system(M, (200.0, -1.0), (600.0, 1.0), DT)
+/// Samples per test (one per `tau`), from `TRAIN_SAMPLES` if set.
+fn samples(default: u64) -> u64 {
+    std::env::var("TRAIN_SAMPLES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
 }
 
-fn check_all(
-    sys: &ar_core::system::TrainSystem,
-    t: &ar_theory::train::TrainMoments,
-    samples: u64,
-    every: u64,
-    what: &str,
-) -> Measured {
-    // Burn-in of 200 tau whatever the continuum step.
-    let m = measure(sys, seed(), BURN * every / EVERY, samples, every);
+const M: usize = 10;
+const I: usize = 5;
+/// The article's `dt = dt_max / 20`, `dt_max = tau = 1`.
+const DT: f64 = 0.05;
+const EVERY: u64 = 20; // one sample per tau
+const BURN: u64 = 4_000; // 200 tau, eight times the slowest relaxation time (~25 tau)
+/// Family-wise false-positive rate of one test.
+const ALPHA: f64 = 1e-3;
+
+fn base() -> TrainSystem {
+    system(M, (1000.0, -1.0), (3000.0, 1.0), DT)
+}
+
+/// All 130 comparisons against `t` (mean velocities to second order), without asserting.
+fn compare(m: &Measured, t: &TrainMoments) -> Worst {
+    let mut w = Worst::default();
+    w.means2(m, t);
+    w.cov(m, t, false);
+    w.cov(m, t, true);
+    w
+}
+
+/// Run `sys`, print, and hold it against `t` at the Bonferroni threshold.
+fn check_all(sys: &TrainSystem, t: &TrainMoments, n: u64, what: &str) -> Measured {
+    let m = measure(sys, seed(), BURN, n, EVERY);
     assert_eq!(
         (m.empty, m.negative),
         (0, 0),
         "{what}: empty samples / negative events"
     );
     print_row(&m, t, 2, what);
-    check_means(&m, t, what);
-    check_cov(&m, t, false, what);
-    check_cov(&m, t, true, what);
+    print_row(&m, t, 7, what);
+    println!("{what}: <dn_i^2> per train (i, measured, err, theory, z)");
+    for i in 0..M {
+        let (v, e) = m.cov(i, i);
+        println!(
+            "  {i:3} {v:12.5e} {e:10.2e} {:12.5e} {:6.2}",
+            t.cov_n[(i, i)],
+            (v - t.cov_n[(i, i)]) / e
+        );
+    }
+    let mut lead = Worst::default();
+    lead.means(&m, t);
+    println!(
+        "{what}: means with the leading-order <v> = pbar/nbar (not asserted): max |z| = {:.2} at {}",
+        lead.z, lead.at
+    );
+    let w = compare(&m, t);
+    let z = bonferroni_threshold(ALPHA, w.count, (BATCHES - 1) as f64);
+    println!(
+        "{what}: seed {} samples {n}: max |z| = {:.2} over {} entries (threshold {z:.2})",
+        seed(),
+        w.z,
+        w.count
+    );
+    w.check_at(what, z);
     m
 }
 
 #[test]
-fn stochastic_hybrid_matches_the_particle_theory() {
-    let sys = hybrid(base(), 0..I, ContinuumKind::Stochastic);
-    let t = theory(&sys).unwrap();
-    assert_eq!(t.kind, TrainTheoryKind::LinearNoise);
-    let m = check_all(&sys, &t, 200_000, EVERY, "stochastic hybrid");
-    let b = m.run.balance();
-    assert!(b.interface_to_continuum > 0.0 && b.interface_to_particles > 0.0);
+fn bonferroni_threshold_from_student_t() {
+    // Closed forms: t_1 is Cauchy, P(|T_1| > 1) = 1/2; t_2: P(|T_2| > t) = 1 - t/sqrt(2 + t^2).
+    assert!((student_t_tail(1.0, 1.0) - 0.5).abs() < 1e-12);
+    for t in [0.5, 2.0, 7.0] {
+        let want = 1.0 - t / (2.0f64 + t * t).sqrt();
+        assert!((student_t_tail(t, 2.0) - want).abs() < 1e-12 * want.max(1e-3));
+    }
+    // Large nu: the normal tail, P(|Z| > 1.959963985) = 0.05.
+    assert!((student_t_tail(1.959_963_985, 1e7) - 0.05).abs() < 1e-6);
+    let z = bonferroni_threshold(ALPHA, 130, 49.0);
+    println!("Bonferroni threshold, alpha = {ALPHA}, 130 entries, t_49: {z:.3}");
+    assert!((student_t_tail(z, 49.0) - ALPHA / 130.0).abs() < 1e-12);
 }
 
 #[test]
-fn stochastic_hybrid_with_reflux_matches_the_particle_theory() {
+fn stochastic_hybrid_matches_its_exact_theory() {
+    let sys = hybrid(base(), 0..I, ContinuumKind::Stochastic);
+    let t = theory(&sys).unwrap();
+    assert_eq!(t.kind, TrainTheoryKind::DiscreteHybrid);
+    println!("stochastic hybrid: Lyapunov residual {:.2e}", t.residual);
+    assert!(t.residual < 1e-10);
+    let m = check_all(&sys, &t, samples(120_000), "stochastic hybrid");
+    let b = m.run.balance();
+    assert!(b.interface_to_continuum > 0.0 && b.interface_to_particles > 0.0);
+    // For comparison (not asserted): the continuous-time particle theory (a).
+    let a = linear_noise(&sys).unwrap();
+    let w = compare(&m, &a);
+    println!(
+        "stochastic hybrid vs (a), for comparison: max |z| = {:.2} at {}",
+        w.z, w.at
+    );
+}
+
+#[test]
+fn stochastic_hybrid_with_reflux_matches_its_exact_theory() {
     let mut sys = hybrid(base(), 0..I, ContinuumKind::Stochastic);
     sys.layout.coupling = Coupling::Reflux;
     sys.layout.substeps = 2;
-    // Particle step dt/2, so that the continuum step 2 (dt/2) keeps lambda_c = 0.00625.
+    // Particle step dt/2: the continuum step 2 (dt/2) is the article's dt.
     sys.dt = DT / 2.0;
-    let t = linear_noise(&sys).unwrap();
-    // Steps count continuum steps of dt: 80 per tau.
-    check_all(&sys, &t, 120_000, EVERY, "stochastic reflux hybrid (K = 2)");
+    let t = theory(&sys).unwrap();
+    assert_eq!(t.kind, TrainTheoryKind::DiscreteHybrid);
+    println!(
+        "stochastic reflux hybrid: Lyapunov residual {:.2e}",
+        t.residual
+    );
+    assert!(t.residual < 1e-10);
+    // Steps count continuum steps of dt: 20 per tau.
+    check_all(
+        &sys,
+        &t,
+        samples(120_000),
+        "stochastic reflux hybrid (K = 2)",
+    );
 }
 
 #[test]
-fn deterministic_hybrid_matches_its_half_noise_stand_in() {
+fn deterministic_hybrid_matches_its_exact_theory() {
     let sys = hybrid(base(), 0..I, ContinuumKind::Deterministic);
-    let faces = half_noise_faces(&sys);
-    assert_eq!(faces.iter().filter(|&&f| f).count(), I + 1);
     let t = theory(&sys).unwrap();
-    assert_eq!(t.kind, TrainTheoryKind::DiscreteContinuum);
-    let same = discrete_continuum(&sys, &faces).unwrap();
-    assert!(
-        (theory_amplitude(&t) - theory_amplitude(&same)).abs() < 1e-12 * theory_amplitude(&t).abs()
-    );
-    let m = check_all(&sys, &t, 200_000, EVERY, "deterministic hybrid");
+    assert_eq!(t.kind, TrainTheoryKind::DiscreteHybrid);
+    println!("deterministic hybrid: Lyapunov residual {:.2e}", t.residual);
+    assert!(t.residual < 1e-10);
+    let m = check_all(&sys, &t, samples(120_000), "deterministic hybrid");
     let full = linear_noise(&sys).unwrap();
-    let (a_m, a_half, a_full) = (
+    let half = half_noise(&sys).unwrap();
+    let (a_m, a_t, a_half, a_full) = (
         velocity_amplitude(&m),
         theory_amplitude(&t),
+        theory_amplitude(&half),
         theory_amplitude(&full),
     );
     println!(
         "velocity-correlation amplitude sum_ij <dv_i dv_j>: deterministic hybrid {a_m:.4e}, \
-         half-noise theory {a_half:.4e}, full theory {a_full:.4e}; ratio hybrid/full = {:.3}, \
-         half-noise/full = {:.3}",
+         its exact theory {a_t:.4e}, half-noise stand-in {a_half:.4e}, full theory {a_full:.4e}; \
+         ratio hybrid/full = {:.4}, exact/full = {:.4}, half-noise/full = {:.4}",
         a_m / a_full,
+        a_t / a_full,
         a_half / a_full
     );
-    // The reduction is real and resolved: the deterministic hybrid is well below the full
-    // theory on the continuum side's variances.
-    let mut below = 0;
+    let w = compare(&m, &half);
+    println!(
+        "deterministic hybrid vs the half-noise stand-in, for comparison: max |z| = {:.2} at {}",
+        w.z, w.at
+    );
+    // The reduction is real and resolved: every continuum-side velocity variance is well
+    // below the full theory.
+    let zmax = bonferroni_threshold(ALPHA, M - I, (BATCHES - 1) as f64);
     for i in I..M {
         let (v, e) = m.cov(M + i, M + i);
-        if full.cov_v[(i, i)] - v > Z * e {
-            below += 1;
-        }
+        assert!(
+            full.cov_v[(i, i)] - v > zmax * e,
+            "train {i}: <dv^2> {v} +- {e} not below the full theory {}",
+            full.cov_v[(i, i)]
+        );
     }
-    assert_eq!(
-        below,
-        M - I,
-        "every continuum-side velocity variance is below the full theory"
-    );
+    // The exact theory is what `discrete_hybrid` computes.
+    let same = discrete_hybrid(&sys).unwrap();
+    assert!((theory_amplitude(&same) - a_t).abs() < 1e-12 * a_t.abs());
 }

@@ -7,14 +7,13 @@
 //! statistics are exact (independent walkers with Poisson platforms: product Poisson).
 //!
 //! Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries (see
-//! `train_support.rs`). Seed from `TRAIN_SEED` (default 1); seeds 1..=4 were run once
+//! `common/mod.rs`). Seed from `TRAIN_SEED` (default 1); seeds 1..=4 were run once
 //! before fixing the thresholds.
 
-#[path = "train_support.rs"]
-mod support;
+mod common;
 
 use ar_theory::train::{linear_noise, uniform_velocity_covariance};
-use support::*;
+use common::*;
 
 fn seed() -> u64 {
     std::env::var("TRAIN_SEED")

@@ -2,7 +2,7 @@
 
 use crate::config::{self, Config, ConfigError, System};
 use crate::output::{profile_csv, Files, Row};
-use crate::run::{self, RunOptions, RunResult};
+use crate::run::{self, Checkpointing, Outcome, RunOptions, RunResult};
 use crate::theory::{self, Theory};
 use anyhow::Context;
 use ar_coupling::MassBalance;
@@ -26,8 +26,16 @@ pub struct Cli {
 pub enum Command {
     /// Run a simulation and write its statistics (and the exact theory where it exists).
     Run {
-        /// Config file (TOML).
-        config: PathBuf,
+        /// Config file (TOML); not needed with --resume.
+        #[arg(required_unless_present = "resume")]
+        config: Option<PathBuf>,
+        /// Continue the interrupted or killed run in this output folder, bit-identically.
+        #[arg(long, conflicts_with_all = ["config", "seed", "steps", "replicas", "out", "checkpoint_every"])]
+        resume: Option<PathBuf>,
+        /// Save every replica's state every this many continuum steps (default: every 60 s
+        /// of wall time, under 1 % of the run).
+        #[arg(long)]
+        checkpoint_every: Option<u64>,
         /// Output folder (default out/<config name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -110,43 +118,96 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run {
             config,
+            resume,
+            checkpoint_every,
             out,
             seed,
             steps,
             replicas,
             threads,
         } => {
-            let (cfg, sys) = load(&config)?;
-            let range = match replicas {
-                Some(r) => parse_replicas(&r)?,
-                None => 0..cfg.run.replicas,
+            let (cfg, sys, opt, dir, every) = match resume {
+                Some(dir) => {
+                    let meta = Meta::load(&dir)?;
+                    let sys = meta.config.resolve()?;
+                    let opt = meta.options(threads);
+                    (meta.config, sys, opt, dir, meta.checkpoint_every)
+                }
+                None => {
+                    let config = config.expect("clap requires CONFIG without --resume");
+                    let (cfg, sys) = load(&config)?;
+                    let range = match replicas {
+                        Some(r) => parse_replicas(&r)?,
+                        None => 0..cfg.run.replicas,
+                    };
+                    if steps == Some(0) {
+                        return Err(ConfigError("--steps 0 must be at least 1".into()).into());
+                    }
+                    if checkpoint_every == Some(0) {
+                        return Err(
+                            ConfigError("--checkpoint-every 0 must be at least 1".into()).into(),
+                        );
+                    }
+                    let opt = RunOptions {
+                        seed: seed.unwrap_or(cfg.run.seed),
+                        replicas: range,
+                        threads,
+                        steps: steps.unwrap_or(cfg.time.steps),
+                        burn_in: cfg.time.burn_in,
+                        sample_every: cfg.time.sample_every,
+                        lags: cfg.measure.lags.clone(),
+                        progress: false,
+                    };
+                    if opt.steps / opt.sample_every < 2 {
+                        return Err(ConfigError(format!(
+                            "time.steps = {} with sample_every = {} gives fewer than 2 samples",
+                            opt.steps, opt.sample_every
+                        ))
+                        .into());
+                    }
+                    let dir = out.unwrap_or_else(|| default_out(&config, ""));
+                    let meta = Meta {
+                        version: env!("CARGO_PKG_VERSION").into(),
+                        config: cfg.clone(),
+                        seed: opt.seed,
+                        replicas: [opt.replicas.start, opt.replicas.end],
+                        steps: opt.steps,
+                        checkpoint_every,
+                    };
+                    meta.save(&dir)?;
+                    (cfg, sys, opt, dir, checkpoint_every)
+                }
             };
-            if steps == Some(0) {
-                return Err(ConfigError("--steps 0 must be at least 1".into()).into());
-            }
             let opt = RunOptions {
-                seed: seed.unwrap_or(cfg.run.seed),
-                replicas: range,
-                threads,
-                steps: steps.unwrap_or(cfg.time.steps),
-                burn_in: cfg.time.burn_in,
-                sample_every: cfg.time.sample_every,
-                lags: cfg.measure.lags.clone(),
                 progress: std::io::stderr().is_terminal(),
+                ..opt
             };
-            if opt.steps / opt.sample_every < 2 {
-                return Err(ConfigError(format!(
-                    "time.steps = {} with sample_every = {} gives fewer than 2 samples",
-                    opt.steps, opt.sample_every
-                ))
-                .into());
-            }
-            let dir = out.unwrap_or_else(|| default_out(&config, ""));
+            let ck = Checkpointing {
+                dir: dir.join(CHECKPOINT),
+                every,
+            };
+            // Ctrl-C: every replica saves its state at its next tick, then we stop cleanly.
+            let _ = ctrlc::set_handler(|| {
+                run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
+            });
             let th = theory::exact(&sys, &opt.lags);
-            let res = run::run(&sys, &opt)?;
+            let res = match run::run_with(&sys, &opt, Some(&ck))? {
+                Outcome::Done(res) => res,
+                Outcome::Interrupted => {
+                    eprintln!(
+                        "arsim: interrupted; state saved in {}; continue with `arsim run --resume {}`",
+                        ck.dir.display(),
+                        dir.display()
+                    );
+                    std::process::exit(130);
+                }
+            };
             let files = run_files(&cfg, &sys, &opt, &res, &th)?;
             files.write(&dir)?;
             crate::plot::plot_run(&dir).context("drawing the plots")?;
+            // The results are in place: the saved states are no longer needed.
+            std::fs::remove_dir_all(&ck.dir)
+                .with_context(|| format!("removing {}", ck.dir.display()))?;
             report_run(&dir, &res, &th);
             Ok(())
         }
@@ -164,18 +225,18 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Merge { shards, out } => {
             let (shard, sys) = merge_shards(&shards)?;
             let cfg = &shard.config;
-            let opt = RunOptions {
+            let meta = Meta {
+                version: shard.version.clone(),
+                config: cfg.clone(),
                 seed: shard.seed,
-                replicas: shard.replicas[0]..shard.replicas[1],
-                threads: 1,
+                replicas: shard.replicas,
                 steps: shard.steps,
-                burn_in: cfg.time.burn_in,
-                sample_every: cfg.time.sample_every,
-                lags: cfg.measure.lags.clone(),
-                progress: false,
+                checkpoint_every: None,
             };
+            let opt = meta.options(1);
             let th = theory::exact(&sys, &opt.lags);
             run_files(cfg, &sys, &opt, &shard.result, &th)?.write(&out)?;
+            crate::plot::plot_run(&out).context("drawing the plots")?;
             report_run(&out, &shard.result, &th);
             Ok(())
         }
@@ -197,6 +258,70 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let (_, sys) = load(&config)?;
             print!("{}", check_text(&sys));
             Ok(())
+        }
+    }
+}
+
+/// The checkpoint folder inside a run's output folder.
+pub const CHECKPOINT: &str = "checkpoint";
+
+/// What a resumed run needs besides the replica states: written when a run starts.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Meta {
+    /// arsim version that started the run.
+    pub version: String,
+    /// The parsed config.
+    pub config: Config,
+    /// Master seed.
+    pub seed: u64,
+    /// Replica slice.
+    pub replicas: [u64; 2],
+    /// Measured steps per replica.
+    pub steps: u64,
+    /// Steps between saves, if given.
+    pub checkpoint_every: Option<u64>,
+}
+
+impl Meta {
+    fn path(dir: &Path) -> PathBuf {
+        dir.join(CHECKPOINT).join("meta.json")
+    }
+
+    fn save(&self, dir: &Path) -> anyhow::Result<()> {
+        let p = Self::path(dir);
+        std::fs::create_dir_all(p.parent().expect("has a parent"))
+            .with_context(|| format!("creating {}", p.display()))?;
+        crate::output::write_atomic(&p, serde_json::to_string_pretty(self)?.as_bytes())
+    }
+
+    fn load(dir: &Path) -> Result<Self, ConfigError> {
+        let p = Self::path(dir);
+        let text = std::fs::read_to_string(&p).map_err(|e| {
+            ConfigError(format!(
+                "--resume {}: no checkpoint to resume ({}: {e})",
+                dir.display(),
+                p.display()
+            ))
+        })?;
+        serde_json::from_str(&text).map_err(|e| {
+            ConfigError(format!(
+                "--resume {}: damaged {}: {e}",
+                dir.display(),
+                p.display()
+            ))
+        })
+    }
+
+    fn options(&self, threads: usize) -> RunOptions {
+        RunOptions {
+            seed: self.seed,
+            replicas: self.replicas[0]..self.replicas[1],
+            threads,
+            steps: self.steps,
+            burn_in: self.config.time.burn_in,
+            sample_every: self.config.time.sample_every,
+            lags: self.config.measure.lags.clone(),
+            progress: false,
         }
     }
 }

@@ -17,6 +17,8 @@
 
 pub mod data;
 pub mod draw;
+mod heat;
+mod xy;
 
 use anyhow::Context;
 use data::{read_matrix, Table};
@@ -82,13 +84,13 @@ fn profile_figure(
     let th_mean = table.numbers("theory_mean");
     let th_var = table.numbers("theory_var");
     let (name, mean_label) = match q {
-        Quantity::Density { train: false } => ("density", "mean density <rho_i>"),
-        Quantity::Density { train: true } => ("passengers", "mean passengers <n_i>"),
-        Quantity::Velocity => ("velocity", "mean velocity <v_i>"),
+        Quantity::Density { train: false } => ("density", "⟨ρᵢ⟩"),
+        Quantity::Density { train: true } => ("passengers", "⟨nᵢ⟩"),
+        Quantity::Velocity => ("velocity", "⟨vᵢ⟩"),
     };
 
     let mut a = XyPanel {
-        title: format!("(a) mean {name} ⟨δρᵢ²⟩ ρ₀ Δx τ ± × − ⟨v⟩ δv_i δv_j"),
+        title: format!("(a) mean {name}"),
         x_label: x_label.into(),
         y_label: mean_label.into(),
         vlines: vlines.clone(),
@@ -126,10 +128,10 @@ fn profile_figure(
             let norm = |v: &[f64], m: &[f64]| -> Vec<f64> {
                 v.iter().zip(m).map(|(v, m)| v / (m / dx)).collect()
             };
-            b.title = format!("(b) variance / (mean/dx) of the {name}");
-            b.y_label = "<d rho_i^2> / (<rho_i>/dx)".into();
+            b.title = format!("(b) {name} variance / Poisson value");
+            b.y_label = "⟨δρᵢ²⟩ / (⟨ρᵢ⟩/Δx)".into();
             if train {
-                b.y_label = "<d n_i^2> / <n_i>".into();
+                b.y_label = "⟨δnᵢ²⟩ / ⟨nᵢ⟩".into();
             }
             b.hlines.push((1.0, Some("Poisson".into())));
             b.series.push(
@@ -154,7 +156,7 @@ fn profile_figure(
         }
         Quantity::Velocity => {
             b.title = "(b) velocity variance".into();
-            b.y_label = "<dv_i^2>".into();
+            b.y_label = "⟨δvᵢ²⟩".into();
             b.series.push(
                 Series::new(
                     "measured",
@@ -184,37 +186,49 @@ fn profile_figure(
         } else if train {
             "n"
         } else {
-            "rho"
+            "ρ"
+        };
+        // A near-diagonal matrix (ideal particles) would show only its diagonal: then the
+        // colour scale and the rows' y axis follow the off-diagonal entries instead.
+        let diag = (0..n).fold(0.0f64, |a, i| a.max(c[i * n + i].abs()));
+        let off = (0..n * n)
+            .filter(|k| k / n != k % n)
+            .fold(0.0f64, |a, k| a.max(c[k].abs()));
+        let dominated = off > 0.0 && off < 0.25 * diag;
+        let note = if dominated {
+            ", diagonal off scale"
+        } else {
+            ""
         };
         panels.push(Panel::Heat(HeatPanel {
-            title: format!("(c) covariance <d{sym}_i d{sym}_j>"),
+            title: format!("(c) covariance ⟨δ{sym}ᵢ δ{sym}ⱼ⟩{note}"),
             n,
             data: c.clone(),
             axis: if train { "train".into() } else { "cell".into() },
+            scale: dominated.then_some(off),
         }));
-        let rows = chosen_rows(n);
         let mut d = XyPanel {
-            title: format!("(d) covariance rows <d{sym}_i d{sym}_j>"),
+            title: format!("(d) covariance rows ⟨δ{sym}ᵢ δ{sym}ⱼ⟩{note}"),
             x_label: x_label.into(),
-            y_label: format!("<d{sym}_i d{sym}_j>"),
+            y_label: format!("⟨δ{sym}ᵢ δ{sym}ⱼ⟩"),
             vlines,
             ..Default::default()
         };
-        for (k, &j) in rows.iter().enumerate() {
-            let y: Vec<f64> = (0..n).map(|i| c[i * n + (j - 1)]).collect();
+        let xs: Vec<f64> = if x.len() == n {
+            x.clone()
+        } else {
+            (1..=n).map(|i| i as f64).collect()
+        };
+        for (k, &j) in chosen_rows(n).iter().enumerate() {
+            let mut y: Vec<f64> = (0..n).map(|i| c[i * n + (j - 1)]).collect();
+            let mut label = format!("j = {j}");
+            if dominated {
+                label += &format!(" (i = j: {})", draw::tick(y[j - 1]));
+                y[j - 1] = f64::NAN;
+            }
             let color = if k == 0 { C_MEASURED } else { C_MEASURED2 };
-            let xs = if x.len() == n {
-                x.clone()
-            } else {
-                (1..=n).map(|i| i as f64).collect()
-            };
-            d.series.push(Series::new(
-                format!("j = {j}"),
-                xs,
-                y,
-                Style::PointsLine,
-                color,
-            ));
+            d.series
+                .push(Series::new(label, xs.clone(), y, Style::PointsLine, color));
         }
         d.hlines.push((0.0, None));
         panels.push(Panel::Xy(d));

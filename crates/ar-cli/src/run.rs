@@ -1,10 +1,15 @@
-//! Running replicas of a system and accumulating their statistics.
+//! Running replicas of a system and accumulating their statistics, with checkpoints.
 //!
 //! Each replica has its own streams derived from `(seed, replica)`, replicas run on a rayon
 //! pool of the requested size, and their statistics are merged in replica order, so the
-//! result is bit-identical for any thread count.
+//! result is bit-identical for any thread count. With a checkpoint folder, each replica
+//! saves its whole state (simulation, streams, accumulators) there every
+//! `checkpoint_every` steps, atomically; a resumed replica continues from its last save and
+//! produces exactly the bits an uninterrupted run would.
 
 use crate::config::System;
+use crate::output::write_atomic;
+use anyhow::Context;
 use ar_core::stats::CovarianceStats;
 use ar_core::LagCorrelations;
 use ar_coupling::{
@@ -12,11 +17,17 @@ use ar_coupling::{
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Batches per replica for batch-means errors.
 pub const BATCHES: u64 = 32;
+
+/// Steps between checks of the progress bar and of an interrupt request.
+const TICK: u64 = 4096;
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -39,8 +50,21 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
+/// Where and how often replicas save their state.
+#[derive(Debug, Clone)]
+pub struct Checkpointing {
+    /// Folder of the per-replica state files.
+    pub dir: PathBuf,
+    /// Steps between saves (`None`: by wall time, every 60 s, which keeps the cost of
+    /// writing far below 1 % of the run).
+    pub every: Option<u64>,
+}
+
+/// Set by the Ctrl-C handler: replicas save their state and stop at the next tick.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
 /// Merged statistics of all replicas.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunResult {
     /// Cell densities (passengers per train for the train model).
     pub density: CovarianceStats,
@@ -58,68 +82,146 @@ pub struct RunResult {
     pub wall_seconds: f64,
 }
 
+/// A run of either model, serializable for checkpoints.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum AnySim {
+    /// Diffusion.
+    Diffusion(DiffusionRun),
+    /// Train model.
+    Train(TrainRun),
+}
+
+impl AnySim {
+    fn sim(&mut self) -> &mut dyn Simulation {
+        match self {
+            AnySim::Diffusion(s) => s,
+            AnySim::Train(s) => s,
+        }
+    }
+}
+
 /// Build replica `replica` of a system.
 ///
 /// # Errors
 /// The coupler's construction error.
-pub fn build(
-    sys: &System,
-    seed: u64,
-    replica: u64,
-) -> Result<Box<dyn Simulation + Send>, CouplingError> {
+pub fn build(sys: &System, seed: u64, replica: u64) -> Result<AnySim, CouplingError> {
     Ok(match sys {
-        System::Diffusion(s) => Box::new(DiffusionRun::new(s, seed, replica)?),
-        System::Train(s) => Box::new(TrainRun::new(s, seed, replica)?),
+        System::Diffusion(s) => AnySim::Diffusion(DiffusionRun::new(s, seed, replica)?),
+        System::Train(s) => AnySim::Train(TrainRun::new(s, seed, replica)?),
     })
 }
 
-struct Replica {
+/// Everything one replica is, between two steps.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct ReplicaState {
+    replica: u64,
+    /// Continuum steps done.
+    step: u64,
+    sim: AnySim,
+    rngs: Streams,
     density: CovarianceStats,
     velocity: Option<CovarianceStats>,
     lagged: Option<(LagCorrelations, Option<LagCorrelations>)>,
-    balance: MassBalance,
-    negative: u64,
     invalid: u64,
 }
 
-fn run_replica(
-    sys: &System,
-    opt: &RunOptions,
-    replica: u64,
-    bar: &ProgressBar,
-) -> Result<Replica, CouplingError> {
-    let m = sys.cells();
-    let train = matches!(sys, System::Train(_));
-    let mut sim = build(sys, opt.seed, replica)?;
-    let mut rngs = Streams::new(opt.seed, replica);
-    let samples = opt.steps / opt.sample_every;
-    let batch = CovarianceStats::batch_len_for(samples, BATCHES);
-    let mut density = CovarianceStats::new(m, batch);
-    let mut velocity = train.then(|| CovarianceStats::new(m, batch));
-    let mut lagged = (!opt.lags.is_empty()).then(|| {
-        (
-            LagCorrelations::new(m, &opt.lags, batch),
-            train.then(|| LagCorrelations::new(m, &opt.lags, batch)),
-        )
-    });
-    let mut obs = vec![0.0; sim.observables()];
-    let mut invalid = 0;
-    let tick = 4096u64;
-    let total = opt.burn_in + opt.steps;
-    for step in 1..=total {
-        sim.step(&mut rngs);
-        if step % tick == 0 {
-            bar.inc(tick);
+impl ReplicaState {
+    fn new(sys: &System, opt: &RunOptions, replica: u64) -> Result<Self, CouplingError> {
+        let m = sys.cells();
+        let train = matches!(sys, System::Train(_));
+        let samples = opt.steps / opt.sample_every;
+        let batch = CovarianceStats::batch_len_for(samples, BATCHES);
+        Ok(Self {
+            replica,
+            step: 0,
+            sim: build(sys, opt.seed, replica)?,
+            rngs: Streams::new(opt.seed, replica),
+            density: CovarianceStats::new(m, batch),
+            velocity: train.then(|| CovarianceStats::new(m, batch)),
+            lagged: (!opt.lags.is_empty()).then(|| {
+                (
+                    LagCorrelations::new(m, &opt.lags, batch),
+                    train.then(|| LagCorrelations::new(m, &opt.lags, batch)),
+                )
+            }),
+            invalid: 0,
+        })
+    }
+
+    fn path(dir: &Path, replica: u64) -> PathBuf {
+        dir.join(format!("replica-{replica}.json"))
+    }
+
+    fn save(&self, dir: &Path) -> anyhow::Result<()> {
+        let text = serde_json::to_string(self).context("serializing a checkpoint")?;
+        write_atomic(&Self::path(dir, self.replica), text.as_bytes())
+    }
+
+    fn load(dir: &Path, replica: u64) -> anyhow::Result<Option<Self>> {
+        let p = Self::path(dir, replica);
+        if !p.exists() {
+            return Ok(None);
         }
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        let s: Self = serde_json::from_str(&text)
+            .with_context(|| format!("checkpoint {} is damaged", p.display()))?;
+        Ok(Some(s))
+    }
+
+    /// Advance to the end (or until interrupted); true when finished. A save always
+    /// happens between two whole steps (after the step's sample is recorded), so a resumed
+    /// replica repeats nothing and skips nothing.
+    fn advance(
+        &mut self,
+        sys: &System,
+        opt: &RunOptions,
+        bar: &ProgressBar,
+        ck: Option<&Checkpointing>,
+    ) -> anyhow::Result<bool> {
+        let m = sys.cells();
+        let total = opt.burn_in + opt.steps;
+        let mut obs = vec![0.0; self.sim.sim().observables()];
+        let mut last_save = Instant::now();
+        bar.inc(self.step);
+        while self.step < total {
+            self.step += 1;
+            self.sim.sim().step(&mut self.rngs);
+            self.record(m, opt, &mut obs);
+            let step = self.step;
+            if step % TICK == 0 {
+                bar.inc(TICK);
+            }
+            let Some(ck) = ck else { continue };
+            let interrupted = step % TICK == 0 && INTERRUPTED.load(Ordering::Relaxed);
+            let due = match ck.every {
+                Some(n) => step % n == 0,
+                None => step % TICK == 0 && last_save.elapsed().as_secs() >= 60,
+            };
+            if (due || interrupted) && step < total {
+                self.save(&ck.dir)?;
+                last_save = Instant::now();
+            }
+            if interrupted && step < total {
+                return Ok(false);
+            }
+        }
+        bar.inc(total % TICK);
+        Ok(true)
+    }
+
+    /// Record the observation of the step just taken.
+    fn record(&mut self, m: usize, opt: &RunOptions, obs: &mut [f64]) {
+        let step = self.step;
         if step <= opt.burn_in {
-            continue;
+            return;
         }
         let sample = (step - opt.burn_in) % opt.sample_every == 0;
-        if lagged.is_none() && !sample {
-            continue;
+        if self.lagged.is_none() && !sample {
+            return;
         }
-        let valid = sim.observe(&mut obs);
-        if let Some((ld, lv)) = lagged.as_mut() {
+        let valid = self.sim.sim().observe(obs);
+        if let Some((ld, lv)) = self.lagged.as_mut() {
             // Lags pair observations of the measured part only; the velocity pairs skip
             // steps in which a train was empty.
             ld.push(Some(&obs[..m]), sample);
@@ -128,44 +230,62 @@ fn run_replica(
             }
         }
         if !sample {
-            continue;
+            return;
         }
-        density.push(&obs[..m]);
-        if let Some(v) = velocity.as_mut() {
+        self.density.push(&obs[..m]);
+        if let Some(v) = self.velocity.as_mut() {
             if valid {
                 v.push(&obs[m..2 * m]);
             } else {
-                invalid += 1;
+                self.invalid += 1;
             }
         }
     }
-    bar.inc(total % tick);
-    density.finish();
-    if let Some(v) = velocity.as_mut() {
-        v.finish();
-    }
-    if let Some((ld, lv)) = lagged.as_mut() {
-        ld.finish();
-        if let Some(lv) = lv.as_mut() {
-            lv.finish();
+
+    fn into_result(mut self) -> RunResult {
+        self.density.finish();
+        if let Some(v) = self.velocity.as_mut() {
+            v.finish();
+        }
+        if let Some((ld, lv)) = self.lagged.as_mut() {
+            ld.finish();
+            if let Some(lv) = lv.as_mut() {
+                lv.finish();
+            }
+        }
+        let sim = self.sim.sim();
+        RunResult {
+            density: self.density,
+            velocity: self.velocity,
+            lagged: self.lagged,
+            balances: vec![sim.balance()],
+            negative_events: sim.negative_events(),
+            invalid_samples: self.invalid,
+            wall_seconds: 0.0,
         }
     }
-    Ok(Replica {
-        density,
-        velocity,
-        lagged,
-        balance: sim.balance(),
-        negative: sim.negative_events(),
-        invalid,
-    })
 }
 
-/// Run the replicas and merge them in replica order.
+/// The outcome of [`run`]: finished statistics, or an interrupted run whose state is saved.
+#[derive(Debug)]
+pub enum Outcome {
+    /// All replicas finished.
+    Done(Box<RunResult>),
+    /// Ctrl-C: every unfinished replica saved its state in the checkpoint folder.
+    Interrupted,
+}
+
+/// Run the replicas (resuming any saved in the checkpoint folder) and merge them in
+/// replica order.
 ///
 /// # Errors
-/// A construction error (the config was validated before, so this is rare), or a thread
-/// pool that cannot be built.
-pub fn run(sys: &System, opt: &RunOptions) -> Result<RunResult, anyhow::Error> {
+/// A construction error (the config was validated before, so this is rare), a thread pool
+/// that cannot be built, or a checkpoint that cannot be written or read.
+pub fn run_with(
+    sys: &System,
+    opt: &RunOptions,
+    ck: Option<&Checkpointing>,
+) -> anyhow::Result<Outcome> {
     let start = Instant::now();
     let n = opt.replicas.end - opt.replicas.start;
     let bar = if opt.progress {
@@ -180,42 +300,62 @@ pub fn run(sys: &System, opt: &RunOptions) -> Result<RunResult, anyhow::Error> {
     } else {
         ProgressBar::hidden()
     };
+    if let Some(ck) = ck {
+        std::fs::create_dir_all(&ck.dir)
+            .with_context(|| format!("creating {}", ck.dir.display()))?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opt.threads)
         .build()?;
-    let reps: Vec<Result<Replica, CouplingError>> = pool.install(|| {
+    let reps: Vec<anyhow::Result<Option<RunResult>>> = pool.install(|| {
         opt.replicas
             .clone()
             .into_par_iter()
-            .map(|r| run_replica(sys, opt, r, &bar))
+            .map(|r| {
+                let saved = match ck {
+                    Some(ck) => ReplicaState::load(&ck.dir, r)?,
+                    None => None,
+                };
+                let mut st = match saved {
+                    Some(s) => s,
+                    None => ReplicaState::new(sys, opt, r)?,
+                };
+                let done = st.advance(sys, opt, &bar, ck)?;
+                if let (true, Some(ck)) = (done, ck) {
+                    // A finished replica is kept too, so that resuming after an interrupt
+                    // elsewhere does not redo it.
+                    st.save(&ck.dir)?;
+                }
+                Ok(done.then(|| st.into_result()))
+            })
             .collect()
     });
     bar.finish_and_clear();
-    let mut it = reps.into_iter();
-    let first = it.next().expect("at least one replica")?;
-    let mut out = RunResult {
-        density: first.density,
-        velocity: first.velocity,
-        lagged: first.lagged,
-        balances: vec![first.balance],
-        negative_events: first.negative,
-        invalid_samples: first.invalid,
-        wall_seconds: 0.0,
-    };
+    let mut results = Vec::with_capacity(reps.len());
+    for r in reps {
+        match r? {
+            Some(x) => results.push(x),
+            None => return Ok(Outcome::Interrupted),
+        }
+    }
+    let mut it = results.into_iter();
+    let mut out = it.next().expect("at least one replica");
     for r in it {
-        let r = r?;
-        out.absorb(RunResult {
-            density: r.density,
-            velocity: r.velocity,
-            lagged: r.lagged,
-            balances: vec![r.balance],
-            negative_events: r.negative,
-            invalid_samples: r.invalid,
-            wall_seconds: 0.0,
-        });
+        out.absorb(r);
     }
     out.wall_seconds = start.elapsed().as_secs_f64();
-    Ok(out)
+    Ok(Outcome::Done(Box::new(out)))
+}
+
+/// Run without checkpoints (figures, tests): see [`run_with`].
+///
+/// # Errors
+/// As [`run_with`].
+pub fn run(sys: &System, opt: &RunOptions) -> anyhow::Result<RunResult> {
+    match run_with(sys, opt, None)? {
+        Outcome::Done(r) => Ok(*r),
+        Outcome::Interrupted => anyhow::bail!("interrupted"),
+    }
 }
 
 impl RunResult {

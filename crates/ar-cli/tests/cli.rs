@@ -217,3 +217,183 @@ fn every_shipped_config_passes_check() {
     }
     assert!(n >= 1);
 }
+
+fn run_ok(args: &[&str]) {
+    let o = arsim(args);
+    assert!(
+        o.status.success(),
+        "arsim {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+const RESULT_FILES: [&str; 3] = ["density.csv", "density_cov.csv", "density_cov.npy"];
+
+fn same_results(a: &Path, b: &Path) {
+    for f in RESULT_FILES {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+#[test]
+fn resume_after_a_kill_gives_identical_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = BASE.replace("steps = 4000", "steps = 1500000");
+    let cfg = write_config(tmp.path(), "long.toml", &long);
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_ok(&["run", cfg.to_str().unwrap(), "--out", a.to_str().unwrap()]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args([
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            b.to_str().unwrap(),
+            "--checkpoint-every",
+            "50000",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until every replica has saved at least once, then SIGKILL.
+    let ck = b.join("checkpoint");
+    let t0 = std::time::Instant::now();
+    while (0..3).any(|r| !ck.join(format!("replica-{r}.json")).exists()) {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
+        if child.try_wait().unwrap().is_some() {
+            break; // finished before we could kill it: the comparison below still holds
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    if !b.join("density.csv").exists() {
+        assert!(ck.join("meta.json").exists());
+        run_ok(&["run", "--resume", b.to_str().unwrap(), "--threads", "1"]);
+    }
+    same_results(&a, &b);
+    assert!(
+        !ck.exists(),
+        "checkpoint folder removed after a finished run"
+    );
+}
+
+#[test]
+fn merged_shards_equal_one_run_and_bad_shard_sets_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "ok.toml", BASE);
+    let c = cfg.to_str().unwrap();
+    let d = |n: &str| tmp.path().join(n);
+    run_ok(&[
+        "run",
+        c,
+        "--out",
+        d("all").to_str().unwrap(),
+        "--replicas",
+        "0..3",
+    ]);
+    run_ok(&[
+        "run",
+        c,
+        "--out",
+        d("s0").to_str().unwrap(),
+        "--replicas",
+        "0..1",
+    ]);
+    run_ok(&[
+        "run",
+        c,
+        "--out",
+        d("s1").to_str().unwrap(),
+        "--replicas",
+        "1..3",
+    ]);
+    run_ok(&[
+        "merge",
+        d("s1").to_str().unwrap(),
+        d("s0").to_str().unwrap(),
+        "--out",
+        d("merged").to_str().unwrap(),
+    ]);
+    same_results(&d("all"), &d("merged"));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d("merged").join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["replicas"], serde_json::json!([0, 3]));
+
+    let refused = |args: &[&str], needle: &str| {
+        let o = arsim(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{needle}: {err}");
+    };
+    // Overlap.
+    refused(
+        &[
+            "merge",
+            d("all").to_str().unwrap(),
+            d("s1").to_str().unwrap(),
+            "--out",
+            d("x").to_str().unwrap(),
+        ],
+        "overlapping",
+    );
+    // A gap.
+    run_ok(&[
+        "run",
+        c,
+        "--out",
+        d("s3").to_str().unwrap(),
+        "--replicas",
+        "3..4",
+    ]);
+    refused(
+        &[
+            "merge",
+            d("s0").to_str().unwrap(),
+            d("s3").to_str().unwrap(),
+            "--out",
+            d("x").to_str().unwrap(),
+        ],
+        "missing",
+    );
+    // A different config.
+    let other = write_config(
+        tmp.path(),
+        "other.toml",
+        &BASE.replace("seed = 5", "seed = 6"),
+    );
+    run_ok(&[
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        d("o1").to_str().unwrap(),
+        "--replicas",
+        "1..3",
+    ]);
+    refused(
+        &[
+            "merge",
+            d("s0").to_str().unwrap(),
+            d("o1").to_str().unwrap(),
+            "--out",
+            d("x").to_str().unwrap(),
+        ],
+        "differ",
+    );
+    refused(
+        &[
+            "merge",
+            d("nothing").to_str().unwrap(),
+            "--out",
+            d("x").to_str().unwrap(),
+        ],
+        "shard",
+    );
+    assert!(!d("x").exists(), "no output from a refused merge");
+}

@@ -173,12 +173,3 @@ fn quick_figures() {
     }
     no_temporaries(&out);
 }
-
-/// Development helper: `ARSIM_PLOT_DIR=out/x cargo test --release -p ar-cli --test figures -- --ignored plot_dir`.
-#[test]
-#[ignore]
-fn plot_dir() {
-    if let Some(d) = std::env::var_os("ARSIM_PLOT_DIR") {
-        plot_run(Path::new(&d)).expect("plots");
-    }
-}

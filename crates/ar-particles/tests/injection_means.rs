@@ -8,7 +8,14 @@ use ar_particles::{LatticeWalkers, WalkerParams};
 
 fn injection_mean(fill: Fill, g_dx: f64, lambda: f64, draws: u64) -> (f64, f64) {
     let dx = 0.05;
-    let p = WalkerParams { cells: 1, dx, diffusion: 1.0, dt: lambda * dx * dx, left_fill: fill, right_fill: fill };
+    let p = WalkerParams {
+        cells: 1,
+        dx,
+        diffusion: 1.0,
+        dt: lambda * dx * dx,
+        left_fill: fill,
+        right_fill: fill,
+    };
     let mut rng = stream(9, 0, Component::Other(1));
     let mut sum = 0.0;
     // Injections do not depend on the block's content: one block serves every draw.
@@ -35,7 +42,10 @@ fn injections_are_mean_exact() {
                 Fill::Rounded => lambda * lambda * f * (1.0 - f) + lambda * (1.0 - lambda) * g_dx,
             };
             let sd = (var / (2 * draws) as f64).sqrt();
-            assert!((m - expect).abs() < 5.0 * sd, "{fill:?} g dx = {g_dx}: mean {m} vs {expect} (sd {sd})");
+            assert!(
+                (m - expect).abs() < 5.0 * sd,
+                "{fill:?} g dx = {g_dx}: mean {m} vs {expect} (sd {sd})"
+            );
         }
     }
 }

@@ -26,10 +26,10 @@ use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const LATTICE_STOCHASTIC: Shipped = shipped!("fig3-lattice-stochastic.toml", 2_000_000);
-const LATTICE_DETERMINISTIC: Shipped = shipped!("fig3-lattice-deterministic.toml", 2_000_000);
-const GAUSSIAN_STOCHASTIC: Shipped = shipped!("fig3-gaussian-stochastic.toml", 500_000);
-const GAUSSIAN_DETERMINISTIC: Shipped = shipped!("fig3-gaussian-deterministic.toml", 500_000);
+const LATTICE_STOCHASTIC: Shipped = shipped!("fig3-lattice-stochastic.toml", 4_000_000);
+const LATTICE_DETERMINISTIC: Shipped = shipped!("fig3-lattice-deterministic.toml", 4_000_000);
+const GAUSSIAN_STOCHASTIC: Shipped = shipped!("fig3-gaussian-stochastic.toml", 1_200_000);
+const GAUSSIAN_DETERMINISTIC: Shipped = shipped!("fig3-gaussian-deterministic.toml", 1_200_000);
 const HALF_STOCHASTIC: Shipped = shipped!("fig3-half-stochastic.toml", 1_000_000);
 
 /// The shipped configs of Figure 3 (the half-stochastic one is used for its theory only).
@@ -201,10 +201,10 @@ fn xy(sys: &System, p: &PanelData) -> XyPanel {
     XyPanel {
         title: p.title.clone(),
         x_label: "x".into(),
-        y_label: "<d rho_i^2> / (rho_0/dx)".into(),
+        y_label: "⟨δρᵢ²⟩ / (ρ₀/Δx)".into(),
         series,
         vlines: vec![interface],
-        hlines: vec![(1.0, Some("rho_0/dx".into()))],
+        hlines: vec![(1.0, Some("ρ₀/Δx (Poisson)".into()))],
         x_range: Some((0.0, sys.cells() as f64 * dx)),
         y_range: None,
     }

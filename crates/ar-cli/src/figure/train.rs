@@ -32,7 +32,7 @@ use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const QUICK: u64 = 400_000;
+const QUICK: u64 = 3_000_000;
 const FIG6_V: Shipped = shipped!("fig6-velocity-gradient.toml", QUICK);
 const FIG6_DV: Shipped = shipped!("fig6-density-velocity-gradient.toml", QUICK);
 const FIG7_V: Shipped = shipped!("fig7-velocity-gradient.toml", QUICK);
@@ -123,7 +123,7 @@ impl Case {
                     self.label
                 ),
                 x_label: "train i".into(),
-                y_label: format!("<dv_i dv_j>, j = {j}"),
+                y_label: format!("⟨δvᵢ δvⱼ⟩, j = {j}"),
                 series,
                 vlines: vec![interface],
                 hlines: vec![(0.0, None)],

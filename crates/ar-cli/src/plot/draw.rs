@@ -9,9 +9,10 @@ use crate::output::write_atomic;
 use anyhow::{anyhow, bail, Context};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+pub use super::heat::diverging;
 
 /// The font family every figure uses: DejaVu Sans Mono, embedded in the binary (no system
 /// font libraries are needed).
@@ -101,7 +102,7 @@ impl Series {
         self
     }
 
-    fn points(&self) -> Vec<(f64, f64)> {
+    pub(crate) fn points(&self) -> Vec<(f64, f64)> {
         self.x
             .iter()
             .zip(&self.y)
@@ -111,7 +112,7 @@ impl Series {
     }
 
     /// The y extent including error bars.
-    fn extent(&self) -> Option<(f64, f64)> {
+    pub(crate) fn extent(&self) -> Option<(f64, f64)> {
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
         for (i, y) in self.y.iter().enumerate() {
@@ -164,6 +165,9 @@ pub struct HeatPanel {
     pub data: Vec<f64>,
     /// Axis label (for example `cell`).
     pub axis: String,
+    /// Colour scale: `|value| = scale` is full colour (default: the largest `|value|`);
+    /// larger values saturate.
+    pub scale: Option<f64>,
 }
 
 /// A panel of a figure.
@@ -189,7 +193,6 @@ pub struct Figure {
 }
 
 const TITLE_H: u32 = 40;
-const LEGEND_ROW_H: u32 = 22;
 
 impl Figure {
     /// A figure of `panels`, `cols` per row, 640 x 480 pixels each.
@@ -260,8 +263,8 @@ impl Figure {
         let areas = body.split_evenly((rows, self.cols));
         for (p, a) in self.panels.iter().zip(&areas) {
             match p {
-                Panel::Xy(x) => draw_xy(x, a).map_err(err)?,
-                Panel::Heat(h) => draw_heat(h, a).map_err(err)?,
+                Panel::Xy(x) => super::xy::draw_xy(x, a).map_err(err)?,
+                Panel::Heat(h) => super::heat::draw_heat(h, a).map_err(err)?,
             }
         }
         Ok(())
@@ -271,309 +274,56 @@ impl Figure {
 /// A tick label: plain decimals for moderate numbers, scientific otherwise.
 pub fn tick(v: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.1e}")
-    } else {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" {
-            "0".into()
+    if a == 0.0 || !a.is_finite() {
+        return if a == 0.0 { "0".into() } else { format!("{v}") };
+    }
+    if !(1e-3..1e6).contains(&a) {
+        // Scientific, mantissa trimmed: 4e-4, 3.5e-4, 1.25e6.
+        let s = format!("{v:.2e}");
+        let (mant, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        let mant = if mant.contains('.') {
+            mant.trim_end_matches('0').trim_end_matches('.')
         } else {
-            s.to_string()
-        }
+            mant
+        };
+        return format!("{mant}e{exp}");
     }
-}
-
-fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0);
-    }
-    let span = hi - lo;
-    if span <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
-        let d = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
-        return (lo - d, hi + d);
-    }
-    (lo - frac * span, hi + frac * span)
-}
-
-fn xy_ranges(p: &XyPanel) -> ((f64, f64), (f64, f64)) {
-    let x = p.x_range.unwrap_or_else(|| {
-        let xs = p
-            .series
-            .iter()
-            .flat_map(|s| s.x.iter().copied())
-            .filter(|v| v.is_finite());
-        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-        padded(lo, hi, 0.04)
-    });
-    let y = p.y_range.unwrap_or_else(|| {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (a, b) in p.series.iter().filter_map(Series::extent) {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-        for (h, _) in &p.hlines {
-            lo = lo.min(*h);
-            hi = hi.max(*h);
-        }
-        padded(lo, hi, 0.08)
-    });
-    (x, y)
-}
-
-/// Legend entries, wrapped into rows that fit `width` pixels.
-fn legend_rows(p: &XyPanel, width: u32) -> Vec<Vec<(String, Option<Style>, RGBColor)>> {
-    let mut entries: Vec<(String, Option<Style>, RGBColor)> = p
-        .series
-        .iter()
-        .filter_map(|s| s.label.clone().map(|l| (l, Some(s.style), s.color)))
-        .collect();
-    for (_, l) in &p.hlines {
-        if let Some(l) = l {
-            entries.push((l.clone(), Some(Style::Line), C_REFERENCE));
-        }
-    }
-    if !p.vlines.is_empty() {
-        entries.push(("interface".into(), None, BLACK));
-    }
-    let mut rows: Vec<Vec<_>> = vec![];
-    let mut used = width; // force a new row for the first entry
-    for e in entries {
-        let w = 40 + 8 * e.0.chars().count() as u32 + 18;
-        if used + w > width.saturating_sub(20) {
-            rows.push(vec![]);
-            used = 0;
-        }
-        used += w;
-        rows.last_mut().expect("a row").push(e);
-    }
-    rows
-}
-
-fn draw_xy<DB: DrawingBackend>(
-    p: &XyPanel,
-    area: &DrawingArea<DB, Shift>,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let (w, h) = area.dim_in_pixel();
-    let legend = legend_rows(p, w);
-    let legend_h = legend.len() as u32 * LEGEND_ROW_H + 6;
-    let (upper, lower) = area.split_vertically(h.saturating_sub(legend_h));
-    let ((x0, x1), (y0, y1)) = xy_ranges(p);
-    let mut chart = ChartBuilder::on(&upper)
-        .caption(&p.title, (FONT, 17))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(78)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(p.x_label.as_str())
-        .y_desc(p.y_label.as_str())
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 15))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()?;
-    for (y, _) in &p.hlines {
-        chart.draw_series(LineSeries::new(
-            [(x0, *y), (x1, *y)],
-            C_REFERENCE.stroke_width(2),
-        ))?;
-    }
-    for x in &p.vlines {
-        chart.draw_series(DashedLineSeries::new(
-            [(*x, y0), (*x, y1)],
-            8,
-            6,
-            BLACK.stroke_width(2),
-        ))?;
-    }
-    for s in &p.series {
-        let pts = s.points();
-        match s.style {
-            Style::Line => {
-                chart.draw_series(LineSeries::new(pts, s.color.stroke_width(2)))?;
-            }
-            Style::Dashed => {
-                chart.draw_series(DashedLineSeries::new(pts, 7, 5, s.color.stroke_width(2)))?;
-            }
-            Style::Points | Style::PointsLine => {
-                if s.style == Style::PointsLine {
-                    chart.draw_series(LineSeries::new(
-                        pts.clone(),
-                        s.color.mix(0.5).stroke_width(1),
-                    ))?;
-                }
-                if let Some(err) = &s.err {
-                    let bars = s.x.iter().zip(&s.y).zip(err).filter(|((x, y), e)| {
-                        x.is_finite() && y.is_finite() && e.is_finite() && **e > 0.0
-                    });
-                    let style = s.color.stroke_width(1);
-                    chart.draw_series(bars.flat_map(|((x, y), e)| {
-                        let (lo, hi) = (y - e, y + e);
-                        [
-                            EmptyElement::at((*x, lo))
-                                + PathElement::new(vec![(-4, 0), (4, 0)], style),
-                            EmptyElement::at((*x, hi))
-                                + PathElement::new(vec![(-4, 0), (4, 0)], style),
-                        ]
-                    }))?;
-                    chart.draw_series(
-                        s.x.iter()
-                            .zip(&s.y)
-                            .zip(err)
-                            .filter(|((x, y), e)| {
-                                x.is_finite() && y.is_finite() && e.is_finite() && **e > 0.0
-                            })
-                            .map(|((x, y), e)| {
-                                PathElement::new(vec![(*x, y - e), (*x, y + e)], style)
-                            }),
-                    )?;
-                }
-                chart.draw_series(
-                    pts.iter()
-                        .map(|&(x, y)| Circle::new((x, y), 4, s.color.filled())),
-                )?;
-            }
-        }
-    }
-    draw_legend(&lower, &legend)
-}
-
-fn draw_legend<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    rows: &[Vec<(String, Option<Style>, RGBColor)>],
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let text = TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-    for (r, row) in rows.iter().enumerate() {
-        let y = r as i32 * LEGEND_ROW_H as i32 + LEGEND_ROW_H as i32 / 2;
-        let mut x = 90;
-        for (label, style, color) in row {
-            let c = *color;
-            match style {
-                Some(Style::Line) => area.draw(&PathElement::new(
-                    vec![(x, y), (x + 30, y)],
-                    c.stroke_width(2),
-                ))?,
-                Some(Style::Dashed) => {
-                    area.draw(&PathElement::new(
-                        vec![(x, y), (x + 11, y)],
-                        c.stroke_width(2),
-                    ))?;
-                    area.draw(&PathElement::new(
-                        vec![(x + 19, y), (x + 30, y)],
-                        c.stroke_width(2),
-                    ))?;
-                }
-                Some(Style::Points) | Some(Style::PointsLine) => {
-                    area.draw(&PathElement::new(
-                        vec![(x + 15, y - 7), (x + 15, y + 7)],
-                        c.stroke_width(1),
-                    ))?;
-                    area.draw(&Circle::new((x + 15, y), 4, c.filled()))?;
-                }
-                None => {
-                    area.draw(&PathElement::new(
-                        vec![(x + 15, y - 9), (x + 15, y - 3)],
-                        c.stroke_width(2),
-                    ))?;
-                    area.draw(&PathElement::new(
-                        vec![(x + 15, y + 3), (x + 15, y + 9)],
-                        c.stroke_width(2),
-                    ))?;
-                }
-            }
-            area.draw(&Text::new(label.clone(), (x + 38, y), text.clone()))?;
-            x += 40 + 8 * label.chars().count() as i32 + 18;
-        }
-    }
-    Ok(())
-}
-
-/// The diverging colour of `t` in `[-1, 1]`: blue, white, red.
-pub fn diverging(t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(-1.0, 1.0)
+    // About four significant digits, trailing zeros dropped.
+    let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
     } else {
-        0.0
+        &s
     };
-    let (end, s) = if t < 0.0 {
-        ((49.0, 84.0, 170.0), -t)
+    if s == "-0" {
+        "0".into()
     } else {
-        ((180.0, 20.0, 40.0), t)
-    };
-    let mix = |a: f64, b: f64| (a + (b - a) * s).round() as u8;
-    RGBColor(mix(255.0, end.0), mix(255.0, end.1), mix(255.0, end.2))
+        s.to_string()
+    }
 }
 
-fn draw_heat<DB: DrawingBackend>(
-    p: &HeatPanel,
-    area: &DrawingArea<DB, Shift>,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let (w, _) = area.dim_in_pixel();
-    let (main, bar) = area.split_horizontally(w.saturating_sub(120));
-    let n = p.n.max(1);
-    let vmax = p
-        .data
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, |a, v| a.max(v.abs()));
-    let vmax = if vmax > 0.0 { vmax } else { 1.0 };
-    let top = n as f64 + 0.5;
-    // Row i (1-based) is drawn at y = -i, so row 1 is at the top and ticks read 5, 10, ...
-    let mut chart = ChartBuilder::on(&main)
-        .caption(&p.title, (FONT, 17))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.5..top, -top..-0.5)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(format!("{} j", p.axis))
-        .y_desc(format!("{} i", p.axis))
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 15))
-        .x_label_formatter(&|v| format!("{}", v.round()))
-        .y_label_formatter(&|v| format!("{}", (-v).round()))
-        .draw()?;
-    chart.draw_series((0..n).flat_map(|i| {
-        (0..n).map(move |j| {
-            let v = p.data.get(i * n + j).copied().unwrap_or(f64::NAN);
-            let (x, y) = ((j + 1) as f64, -((i + 1) as f64));
-            Rectangle::new(
-                [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)],
-                diverging(v / vmax).filled(),
-            )
-        })
-    }))?;
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(44)
-        .margin_bottom(54)
-        .margin_right(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, -vmax..vmax)?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(7)
-        .label_style((FONT, 12))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()?;
-    let steps = 100;
-    cb.draw_series((0..steps).map(|k| {
-        let a = -vmax + 2.0 * vmax * k as f64 / steps as f64;
-        let b = a + 2.0 * vmax / steps as f64;
-        Rectangle::new(
-            [(0.0, a), (1.0, b)],
-            diverging((a + b) / 2.0 / vmax).filled(),
-        )
-    }))?;
-    Ok(())
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(1.05), "1.05");
+        assert_eq!(tick(-0.5), "-0.5");
+        assert_eq!(tick(20632.4573), "20632");
+        assert_eq!(tick(0.985), "0.985");
+        assert_eq!(tick(4e-4), "4e-4");
+        assert_eq!(tick(3.5e-4), "3.5e-4");
+        assert_eq!(tick(1000.0), "1000");
+    }
+
+    #[test]
+    fn diverging_ends_and_middle() {
+        assert_eq!(diverging(0.0), RGBColor(255, 255, 255));
+        assert_eq!(diverging(1.0), RGBColor(180, 20, 40));
+        assert_eq!(diverging(-2.0), RGBColor(49, 84, 170));
+        assert_eq!(diverging(f64::NAN), RGBColor(255, 255, 255));
+    }
 }

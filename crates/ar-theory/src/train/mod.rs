@@ -1,7 +1,17 @@
-//! Second-moment theory of the train model (SPEC §5–6): the continuous-time linear-noise
-//! theory of the event-driven particle system, the exact discrete-time theory of the
-//! explicit continuum (stochastic, deterministic, half-stochastic), and which of them a
-//! hybrid is held against.
+//! Second-moment theory of the train model (SPEC §5–6):
+//!
+//! - (a) [`linear_noise`]: the continuous-time linear-noise theory of the event-driven
+//!   particle system;
+//! - (b) [`discrete_continuum`]: the exact discrete-time theory of the explicit continuum
+//!   (stochastic, deterministic, half-stochastic) with any set of noisy faces;
+//! - (c) [`discrete_hybrid`] (module `hybrid`): the discrete-time linear-noise theory of one
+//!   continuum step exactly as the driver runs it (handshake fills, particle steps as linear
+//!   jump processes over `dt` by [`expm()`] and [`van_loan`], continuum update, reflux), for
+//!   every layout;
+//! - [`half_noise`]: the article's linear stand-in for the deterministic hybrid, (b) with
+//!   noise on the particle block's faces only;
+//! - [`theory`]: the one a system is held against ((a) pure particles, (b) pure continua,
+//!   (c) every hybrid).
 //!
 //! The state is `X = (n_0..n_{M-1}, p_0..p_{M-1})` (0-based trains). Both drifts are exactly
 //! linear: a train's passengers leave at rate `2 r n_i` and momentum at `2 r p_i` (each
@@ -27,7 +37,17 @@
 //! continuous `C = Q [ (Q^T B Q)_{kl} / -(mu_k + mu_l) ] Q^T`, discrete
 //! `C = Q [ (Q^T S Q)_{kl} / (1 - mu_k mu_l) ] Q^T`; each solve reports its residual.
 
-use ar_core::system::{ContinuumKind, ParticleKind, SystemError, TrainSystem};
+mod expm;
+mod hybrid;
+#[cfg(test)]
+mod tests;
+
+pub use expm::{expm, van_loan};
+pub use hybrid::{discrete_hybrid, discrete_hybrid_with, step_map, HybridOptions};
+
+use crate::affine::LinearStep;
+use crate::TheoryError;
+use ar_core::system::{ParticleKind, SystemError, TrainSystem};
 use faer::{linalg::evd::EvdError, Mat, Side};
 use thiserror::Error;
 
@@ -48,6 +68,9 @@ pub enum TrainTheoryError {
     /// The eigendecomposition of the drift failed.
     #[error("eigendecomposition of the drift failed: {0:?}")]
     Eigen(EvdError),
+    /// The stationary mean or the Lyapunov solve of the discrete-time theory (c) failed.
+    #[error(transparent)]
+    Solve(#[from] TheoryError),
 }
 
 /// Which theory a [`TrainMoments`] came from.
@@ -57,6 +80,8 @@ pub enum TrainTheoryKind {
     LinearNoise,
     /// (b) Discrete-time theory of the explicit continuum with the given noisy faces.
     DiscreteContinuum,
+    /// (c) Discrete-time linear-noise theory of the driver's own step ([`discrete_hybrid`]).
+    DiscreteHybrid,
 }
 
 /// Stationary means and covariances of passengers and velocities.
@@ -68,6 +93,10 @@ pub struct TrainMoments {
     pub mean_n: Vec<f64>,
     /// `<v_i> = pbar_i / nbar_i` (leading order).
     pub mean_v: Vec<f64>,
+    /// `<v_i>` to second order in the fluctuations (delta method on `v = p/n` with this
+    /// theory's covariance): `pbar/nbar - <dn dp>/nbar^2 + pbar <dn^2>/nbar^3`; differs from
+    /// [`mean_v`](Self::mean_v) by `O(1/nbar)` relative to the velocity fluctuations.
+    pub mean_v2: Vec<f64>,
     /// `<dn_i dn_j>`, `M x M`.
     pub cov_n: Mat<f64>,
     /// `<dv_i dv_j>`, `M x M`, by the delta method.
@@ -76,6 +105,9 @@ pub struct TrainMoments {
     pub cov_state: Mat<f64>,
     /// Relative Frobenius residual of the Lyapunov solve (`||res|| / ||B||`).
     pub residual: f64,
+    /// (c) only: the one-step map `X' = A X + b + eta`, `Sigma = Cov(eta)` at the mean, of
+    /// the state `(n, p)` (two-time correlations `<dX(t + k dt_c) dX(t)^T> = A^k C`).
+    pub step: Option<LinearStep>,
 }
 
 /// Stationary mean passengers and momenta: straight lines between the platforms,
@@ -111,7 +143,7 @@ pub fn layout_faces(sys: &TrainSystem) -> Vec<bool> {
         .collect()
 }
 
-/// `B = sum over channels on the faces with `faces[f]` of `w nbar_a e e^T` (see the module
+/// `B` = sum over the channels on the faces with `faces[f]` set of `w nbar_a e e^T` (see the module
 /// page), with `w = r` (continuous) or `r dt` (one explicit step).
 fn channel_noise(
     sys: &TrainSystem,
@@ -213,7 +245,7 @@ fn solve_blockdiag(
 }
 
 /// Means, delta-method velocities and the `n` / `v` blocks of a state covariance.
-fn moments(
+pub(crate) fn moments(
     kind: TrainTheoryKind,
     nbar: Vec<f64>,
     pbar: &[f64],
@@ -249,14 +281,22 @@ fn moments(
         s
     });
     let cov_n = Mat::from_fn(m, m, |i, j| c[(i, j)]);
+    let mean_v2 = (0..m)
+        .map(|i| {
+            let n = nbar[i];
+            pbar[i] / n - c[(i, m + i)] / (n * n) + pbar[i] * c[(i, i)] / (n * n * n)
+        })
+        .collect();
     Ok(TrainMoments {
         kind,
         mean_n: nbar,
         mean_v: vbar,
+        mean_v2,
         cov_n,
         cov_v,
         cov_state: c,
         residual,
+        step: None,
     })
 }
 
@@ -340,23 +380,35 @@ pub fn discrete_continuum(
     moments(TrainTheoryKind::DiscreteContinuum, nbar, &pbar, c, res)
 }
 
-/// (c) The theory a system is held against:
-/// - pure particles: (a);
-/// - pure continuum: (b) with the layout's noisy faces (stochastic, deterministic or
-///   half-stochastic);
-/// - stochastic hybrid: (a), the particle system it should reproduce (its explicit
-///   continuum differs from continuous time by `O(r dt)`, 1.25 % at `dt = tau/40`);
-/// - deterministic hybrid: its linear stand-in, (b) with noise on the particle block's
-///   faces only ([`half_noise_faces`]).
+/// The article's linear stand-in for a particle/deterministic hybrid: (b) with noise on
+/// the particle block's faces only ([`half_noise_faces`]),
+/// `C = A C A^T + S_half`, `A = (I + r dt_c Lap) (+) (I + r dt_c Lap)`.
 ///
 /// # Errors
-/// As [`linear_noise`] and [`discrete_continuum`].
+/// As [`discrete_continuum`].
+pub fn half_noise(sys: &TrainSystem) -> Result<TrainMoments, TrainTheoryError> {
+    discrete_continuum(sys, &half_noise_faces(sys))
+}
+
+/// The theory a system is held against:
+/// - pure particles: (a) [`linear_noise`] (sampling the stationary process every `dt`
+///   leaves its equal-time moments unchanged; (c) agrees at any `dt`);
+/// - pure continuum: (b) [`discrete_continuum`] with the layout's noisy faces
+///   (stochastic, deterministic or half-stochastic);
+/// - every hybrid (stochastic or deterministic continuum, `particles-first` or `reflux`):
+///   (c) [`discrete_hybrid`], the driver's own discrete-time step.
+///
+/// # Errors
+/// As [`linear_noise`], [`discrete_continuum`] and [`discrete_hybrid`].
 pub fn theory(sys: &TrainSystem) -> Result<TrainMoments, TrainTheoryError> {
+    sys.validate()?;
     let l = &sys.layout;
-    match (l.particle, l.continuum) {
-        (ParticleKind::None, _) => discrete_continuum(sys, &layout_faces(sys)),
-        (_, ContinuumKind::None | ContinuumKind::Stochastic) => linear_noise(sys),
-        (_, ContinuumKind::Deterministic) => discrete_continuum(sys, &half_noise_faces(sys)),
+    if l.particle == ParticleKind::None {
+        discrete_continuum(sys, &layout_faces(sys))
+    } else if l.is_hybrid() {
+        discrete_hybrid(sys)
+    } else {
+        linear_noise(sys)
     }
 }
 
@@ -389,110 +441,4 @@ fn drift(m: usize, f: impl Fn(usize, usize) -> f64) -> Mat<f64> {
             0.0
         }
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ar_core::system::{Coupling, Layout, Platform, Scheme};
-    use ar_core::Fill;
-
-    pub(super) fn sys(m: usize, nl: f64, nr: f64, vl: f64, vr: f64) -> TrainSystem {
-        TrainSystem {
-            trains: m,
-            tau: 1.0,
-            left: Platform {
-                passengers: nl,
-                velocity: vl,
-            },
-            right: Platform {
-                passengers: nr,
-                velocity: vr,
-            },
-            dt: 0.025,
-            layout: Layout {
-                particle: ParticleKind::Trains,
-                continuum: ContinuumKind::None,
-                scheme: Scheme::Explicit,
-                particle_cells: 0..m,
-                noisy_faces: None,
-                handshake: Fill::Poisson,
-                reservoir: Fill::Poisson,
-                coupling: Coupling::ParticlesFirst,
-                substeps: 1,
-            },
-        }
-    }
-
-    #[test]
-    fn closed_form_tent_at_uniform_density() {
-        let m = 20;
-        let s = sys(m, 100.0, 100.0, -1.0, 1.0);
-        let t = linear_noise(&s).unwrap();
-        assert!(t.residual < 1e-12, "residual {}", t.residual);
-        let g = 2.0 / (m + 1) as f64;
-        let exact = uniform_velocity_covariance(m, 100.0, g);
-        let scale = exact[(m / 2, m / 2)];
-        for i in 0..m {
-            for j in 0..m {
-                assert!(
-                    (t.cov_v[(i, j)] - exact[(i, j)]).abs() < 1e-10 * scale,
-                    "({i},{j})"
-                );
-            }
-            // Uniform density: product-Poisson passengers.
-            for j in 0..m {
-                let e = if i == j { 100.0 } else { 0.0 };
-                assert!((t.cov_n[(i, j)] - e).abs() < 1e-9, "n ({i},{j})");
-            }
-            assert!((t.mean_v[i] - (-1.0 + (i + 1) as f64 * g)).abs() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn equal_velocities_have_no_velocity_noise() {
-        let t = linear_noise(&sys(8, 50.0, 300.0, 0.7, 0.7)).unwrap();
-        let big = t.cov_n[(4, 4)];
-        for i in 0..8 {
-            for j in 0..8 {
-                assert!(t.cov_v[(i, j)].abs() < 1e-12 * big);
-            }
-            assert!((t.mean_v[i] - 0.7).abs() < 1e-12);
-            // Poisson passengers even with a density gradient.
-            assert!((t.cov_n[(i, i)] - t.mean_n[i]).abs() < 1e-9 * t.mean_n[i]);
-        }
-    }
-
-    #[test]
-    fn discrete_theory_tends_to_continuous_as_dt_shrinks() {
-        let mut s = sys(6, 80.0, 200.0, -1.0, 2.0);
-        s.layout.particle = ParticleKind::None;
-        s.layout.continuum = ContinuumKind::Stochastic;
-        s.layout.particle_cells = 0..0;
-        let a = linear_noise(&s).unwrap();
-        let mut prev = f64::INFINITY;
-        for dt in [0.4, 0.1, 0.025] {
-            s.dt = dt;
-            let b = discrete_continuum(&s, &layout_faces(&s)).unwrap();
-            assert!(b.residual < 1e-12);
-            let d = frobenius(&(&b.cov_v - &a.cov_v)) / frobenius(&a.cov_v);
-            assert!(d < prev && d < dt, "dt {dt}: relative difference {d}");
-            prev = d;
-        }
-        // No noise: no fluctuations.
-        let z = discrete_continuum(&s, &[false; 7]).unwrap();
-        assert!(frobenius(&z.cov_state) == 0.0);
-    }
-
-    #[test]
-    fn dispatch_picks_the_stand_in() {
-        let mut s = sys(10, 100.0, 100.0, -1.0, 1.0);
-        s.layout.continuum = ContinuumKind::Deterministic;
-        s.layout.particle_cells = 0..5;
-        let t = theory(&s).unwrap();
-        assert_eq!(t.kind, TrainTheoryKind::DiscreteContinuum);
-        assert_eq!(half_noise_faces(&s).iter().filter(|&&f| f).count(), 6);
-        s.layout.continuum = ContinuumKind::Stochastic;
-        assert_eq!(theory(&s).unwrap().kind, TrainTheoryKind::LinearNoise);
-    }
 }

@@ -1,5 +1,6 @@
-//! Shared helpers of the train-model validation tests (`train_*.rs`): build a system, run
-//! it through the coupler's driver, and compare the statistics with a theory entry by entry.
+//! Shared helpers of the train-model validation tests (`train_*.rs`, each `mod common;`;
+//! a folder module, so not a test target of its own): build a system, run it through the
+//! coupler's driver, and compare the statistics with a theory entry by entry.
 //!
 //! Thresholds: every comparison is `|measured - theory| <= Z * err` with `err` the
 //! batch-means standard error (`BATCHES` batches, so `err` carries a t-distribution with
@@ -139,6 +140,98 @@ pub fn measure(
     }
 }
 
+/// `ln Gamma(x)`, `x > 0` (Lanczos, g = 7, 9 terms; relative error ~1e-15).
+fn ln_gamma(x: f64) -> f64 {
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + 7.5;
+    for (k, &c) in C.iter().enumerate().skip(1) {
+        a += c / (x + k as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// Regularised incomplete beta `I_x(a, b)` (continued fraction, modified Lentz).
+fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    if x > (a + 1.0) / (a + b + 2.0) {
+        return 1.0 - incomplete_beta(1.0 - x, b, a);
+    }
+    let front =
+        (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp() / a;
+    let tiny = 1e-300;
+    let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
+    if d.abs() < tiny {
+        d = tiny;
+    }
+    d = 1.0 / d;
+    let mut f = d;
+    for m in 1..500 {
+        let m = m as f64;
+        for num in [
+            m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)),
+            -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
+        ] {
+            d = 1.0 + num * d;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = 1.0 + num / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            f *= c * d;
+        }
+        if (c * d - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    front * f
+}
+
+/// Two-sided Student-t tail `P(|T_nu| > t) = I_{nu/(nu + t^2)}(nu/2, 1/2)`.
+pub fn student_t_tail(t: f64, nu: f64) -> f64 {
+    incomplete_beta(nu / (nu + t * t), 0.5 * nu, 0.5)
+}
+
+/// The Bonferroni threshold for `entries` comparisons at family-wise false-positive rate
+/// `alpha`, each `(measured - theory)/err` a Student t with `nu` degrees of freedom (a
+/// batch-means error from `nu + 1` batches): `t*` with `P(|T_nu| > t*) = alpha / entries`.
+pub fn bonferroni_threshold(alpha: f64, entries: usize, nu: f64) -> f64 {
+    let target = alpha / entries as f64;
+    let (mut lo, mut hi) = (0.0, 1e3);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if student_t_tail(mid, nu) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// Worst `|measured - theory| / err` over a set of entries, with a printed table line.
 #[derive(Debug, Default)]
 pub struct Worst {
@@ -169,16 +262,53 @@ impl Worst {
     }
     /// Assert the worst is within `Z`.
     pub fn check(&self, what: &str) {
+        self.check_at(what, Z);
+    }
+
+    /// Assert the worst is within `z`.
+    pub fn check_at(&self, what: &str, z: f64) {
         println!(
-            "{what}: {} entries, worst {:.2} sigma at {}",
+            "{what}: {} entries, worst {:.2} sigma (threshold {z:.2}) at {}",
             self.count, self.z, self.at
         );
         assert!(
-            self.z <= Z,
-            "{what}: {:.2} sigma > {Z} at {}",
+            self.z <= z,
+            "{what}: {:.2} sigma > {z:.2} at {}",
             self.z,
             self.at
         );
+    }
+
+    /// Record, without asserting, the comparisons [`check_means`] makes.
+    pub fn means(&mut self, m: &Measured, t: &TrainMoments) {
+        for i in 0..m.m {
+            self.add(format!("<n_{i}>"), m.mean(i), t.mean_n[i]);
+            self.add(format!("<v_{i}>"), m.mean(m.m + i), t.mean_v[i]);
+        }
+    }
+
+    /// As [`means`](Self::means), with the second-order mean velocity `mean_v2`.
+    pub fn means2(&mut self, m: &Measured, t: &TrainMoments) {
+        for i in 0..m.m {
+            self.add(format!("<n_{i}>"), m.mean(i), t.mean_n[i]);
+            self.add(format!("<v_{i}>"), m.mean(m.m + i), t.mean_v2[i]);
+        }
+    }
+
+    /// Record, without asserting, the comparisons [`check_cov`] makes.
+    pub fn cov(&mut self, m: &Measured, t: &TrainMoments, velocity: bool) {
+        let off = if velocity { m.m } else { 0 };
+        let c = if velocity { &t.cov_v } else { &t.cov_n };
+        let name = if velocity { "v" } else { "n" };
+        for i in 0..m.m {
+            for j in i..m.m {
+                self.add(
+                    format!("cov_{name}({i},{j})"),
+                    m.cov(off + i, off + j),
+                    c[(i, j)],
+                );
+            }
+        }
     }
 }
 
