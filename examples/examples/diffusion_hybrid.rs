@@ -10,7 +10,7 @@ use ar_coupling::diffusion::Hybrid;
 use ar_particles::{LatticeWalkers, WalkerParams};
 use ar_spde::{Diffusion, DiffusionParams};
 
-fn main() {
+pub fn main() {
     let (cells, interface, rho, k) = (20, 10, 1000.0, 4);
     let grid = Grid::new(cells, 1.0).expect("grid");
     let dx = grid.dx();

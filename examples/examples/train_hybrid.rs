@@ -9,7 +9,7 @@ use ar_core::system::{
 use ar_core::Fill;
 use ar_coupling::{train::TrainRun, Simulation, Streams};
 
-fn main() {
+pub fn main() {
     let m = 20;
     let sys = TrainSystem {
         trains: m,
