@@ -36,7 +36,7 @@ pub enum Command {
         /// of wall time, under 1 % of the run).
         #[arg(long)]
         checkpoint_every: Option<u64>,
-        /// Output folder (default out/<config name>).
+        /// Output folder (default `out/CONFIG_STEM`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Master seed (overrides run.seed).
@@ -56,7 +56,7 @@ pub enum Command {
     Theory {
         /// Config file (TOML).
         config: PathBuf,
-        /// Output folder (default out/<config name>-theory).
+        /// Output folder (default `out/CONFIG_STEM-theory`).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -69,7 +69,7 @@ pub enum Command {
     Figure {
         /// `fig3`, `fig6` or `fig7`.
         name: String,
-        /// Output folder (default out/<name>).
+        /// Output folder (default `out/NAME`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// A short run (under a minute) instead of the full one.

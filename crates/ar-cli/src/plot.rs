@@ -85,7 +85,7 @@ fn profile_figure(
     let th_var = table.numbers("theory_var");
     let (name, mean_label) = match q {
         Quantity::Density { train: false } => ("density", "⟨ρᵢ⟩"),
-        Quantity::Density { train: true } => ("passengers", "⟨nᵢ⟩"),
+        Quantity::Density { train: true } => ("passenger number", "⟨nᵢ⟩"),
         Quantity::Velocity => ("velocity", "⟨vᵢ⟩"),
     };
 

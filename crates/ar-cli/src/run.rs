@@ -86,16 +86,16 @@ pub struct RunResult {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum AnySim {
     /// Diffusion.
-    Diffusion(DiffusionRun),
+    Diffusion(Box<DiffusionRun>),
     /// Train model.
-    Train(TrainRun),
+    Train(Box<TrainRun>),
 }
 
 impl AnySim {
     fn sim(&mut self) -> &mut dyn Simulation {
         match self {
-            AnySim::Diffusion(s) => s,
-            AnySim::Train(s) => s,
+            AnySim::Diffusion(s) => s.as_mut(),
+            AnySim::Train(s) => s.as_mut(),
         }
     }
 }
@@ -106,8 +106,8 @@ impl AnySim {
 /// The coupler's construction error.
 pub fn build(sys: &System, seed: u64, replica: u64) -> Result<AnySim, CouplingError> {
     Ok(match sys {
-        System::Diffusion(s) => AnySim::Diffusion(DiffusionRun::new(s, seed, replica)?),
-        System::Train(s) => AnySim::Train(TrainRun::new(s, seed, replica)?),
+        System::Diffusion(s) => AnySim::Diffusion(Box::new(DiffusionRun::new(s, seed, replica)?)),
+        System::Train(s) => AnySim::Train(Box::new(TrainRun::new(s, seed, replica)?)),
     })
 }
 

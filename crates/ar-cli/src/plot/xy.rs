@@ -10,6 +10,16 @@ const LEGEND_ROW_H: u32 = 22;
 /// Left edge of the legend entries (under the plotting area, past the y labels).
 const LEGEND_X: i32 = 90;
 
+/// A tick value that is zero up to round-off of the axis range (plotters' key points can be
+/// `2.2e-16` for 0) is shown as 0.
+fn snap(v: f64, lo: f64, hi: f64) -> f64 {
+    if v.abs() < 1e-9 * lo.abs().max(hi.abs()) {
+        0.0
+    } else {
+        v
+    }
+}
+
 fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0);
@@ -101,8 +111,8 @@ pub(crate) fn draw_xy<DB: DrawingBackend>(
         .axis_desc_style((FONT, 15))
         .bold_line_style(RGBColor(225, 225, 225))
         .light_line_style(RGBColor(244, 244, 244))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| tick(snap(*v, x0, x1)))
+        .y_label_formatter(&|v| tick(snap(*v, y0, y1)))
         .draw()?;
     for (y, _) in &p.hlines {
         chart.draw_series(LineSeries::new(
