@@ -10,12 +10,12 @@
 //!
 //! - **Figure 6** (`fig6.{png,svg}`): the stochastic hybrid, (a, b) velocity gradient,
 //!   (c, d) density and velocity gradients (the article's figure 6 is the latter case);
-//!   the theory line is the linear-noise theory of the all-particle system
-//!   ([`ar_theory::train::theory`]), which the stochastic hybrid should reproduce.
+//!   solid: the exact discrete-time theory of this hybrid ([`ar_theory::train::theory`]);
+//!   dashed: the linear-noise theory of the all-particle system
+//!   ([`ar_theory::train::linear_noise`]), which a correct stochastic hybrid reproduces.
 //! - **Figure 7** (`fig7.{png,svg}`): the deterministic hybrid, same panels as the article;
-//!   solid: its half-noise stand-in (the explicit continuum with noise on the particle
-//!   block's faces only, [`ar_theory::train::half_noise_faces`]); dashed: the full theory
-//!   of figure 6, for comparison (the deterministic continuum roughly halves the amplitude).
+//!   solid: its own exact theory; dashed: the all-particle theory of figure 6, for
+//!   comparison (the deterministic continuum roughly halves the amplitude).
 //!
 //! Each figure also writes one CSV per case (`fig6_velocity_gradient.csv`, ...:
 //! `train,region,cov_j6,cov_j6_err,theory_j6[,compare_j6],cov_j15,...`) and
@@ -27,7 +27,7 @@ use crate::config::System;
 use crate::output::write_atomic;
 use crate::plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_THEORY, C_THEORY2};
 use anyhow::{anyhow, Context};
-use ar_theory::train::{discrete_continuum, half_noise_faces, linear_noise, TrainMoments};
+use ar_theory::train::{linear_noise, theory as exact_theory, TrainMoments};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -219,7 +219,7 @@ fn train_sys(ran: &Ran) -> anyhow::Result<&ar_core::system::TrainSystem> {
 }
 
 const FULL: &str = "linear-noise theory (all particles)";
-const HALF: &str = "half-noise stand-in theory";
+const EXACT: &str = "exact hybrid theory";
 
 fn stochastic_case(
     key: &'static str,
@@ -228,14 +228,18 @@ fn stochastic_case(
     quick: bool,
 ) -> anyhow::Result<Case> {
     let ran = s.run(quick)?;
-    let theory = linear_noise(train_sys(&ran)?).with_context(|| format!("theory of {}", s.file))?;
+    let t = train_sys(&ran)?;
+    // The exact discrete-time theory of this hybrid; the all-particle theory it should
+    // reproduce is drawn for comparison.
+    let theory = exact_theory(t).with_context(|| format!("theory of {}", s.file))?;
+    let full = linear_noise(t).with_context(|| format!("theory of {}", s.file))?;
     Ok(Case {
         key,
         label,
         ran,
         theory,
-        theory_label: FULL,
-        compare: None,
+        theory_label: EXACT,
+        compare: Some((full, FULL)),
     })
 }
 
@@ -247,15 +251,14 @@ fn deterministic_case(
 ) -> anyhow::Result<Case> {
     let ran = s.run(quick)?;
     let t = train_sys(&ran)?;
-    let half = discrete_continuum(t, &half_noise_faces(t))
-        .with_context(|| format!("half-noise theory of {}", s.file))?;
+    let exact = exact_theory(t).with_context(|| format!("theory of {}", s.file))?;
     let full = linear_noise(t).with_context(|| format!("theory of {}", s.file))?;
     Ok(Case {
         key,
         label,
         ran,
-        theory: half,
-        theory_label: HALF,
+        theory: exact,
+        theory_label: EXACT,
         compare: Some((full, FULL)),
     })
 }
