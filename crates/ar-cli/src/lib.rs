@@ -2,6 +2,35 @@
 //!
 //! The binary is a thin shell over this library, so the CLI's behaviour is testable
 //! in-process and its pieces (config resolution, atomic output) are reusable.
+//!
+//! # Example
+//!
+//! Parse and resolve a config, then print what `arsim check` prints:
+//!
+//! ```
+//! let text = r#"
+//! [grid]
+//! cells = 20
+//! [physics]
+//! model = "diffusion"
+//! diffusion = 1.0
+//! left_density = 1000.0
+//! right_density = 1000.0
+//! [method]
+//! particle = "lattice-walkers"
+//! continuum = "stochastic"
+//! interface = 10
+//! [time]
+//! dt_fraction = 0.05
+//! steps = 1000
+//! "#;
+//! let cfg = ar_cli::config::parse(text).unwrap();
+//! let sys = cfg.resolve().unwrap();
+//! assert!(ar_cli::commands::check_text(&sys).contains("lambda     0.025"));
+//! // A step above the stability bound is refused with one line naming the key.
+//! let bad = ar_cli::config::parse(&text.replace("0.05", "2.0")).unwrap().resolve();
+//! assert!(bad.unwrap_err().to_string().contains("time.dt"));
+//! ```
 #![deny(missing_docs)]
 
 pub mod commands;

@@ -397,3 +397,63 @@ fn merged_shards_equal_one_run_and_bad_shard_sets_are_refused() {
     );
     assert!(!d("x").exists(), "no output from a refused merge");
 }
+
+const TRAIN: &str = r#"
+[grid]
+cells = 8
+[physics]
+model = "train"
+tau = 1.0
+left_passengers = 100
+right_passengers = 200
+left_velocity = -1.0
+right_velocity = 1.0
+[method]
+particle = "trains"
+continuum = "stochastic"
+interface = 4
+[time]
+dt_fraction = 0.05
+steps = 4000
+sample_every = 10
+"#;
+
+#[test]
+fn bad_train_configs_are_refused_and_good_ones_write_velocity_files() {
+    refused(
+        &TRAIN.replace("left_passengers = 100", "left_passengers = -5"),
+        "physics.left_passengers",
+    );
+    refused(
+        &TRAIN.replace("right_passengers = 200", "right_passengers = 20.5"),
+        "physics.right_passengers",
+    );
+    refused(
+        &TRAIN.replace("left_velocity = -1.0", "left_velocity = nan"),
+        "physics.left_velocity",
+    );
+    refused(&TRAIN.replace("tau = 1.0", "tau = 0.0"), "physics.tau");
+    refused(
+        &TRAIN.replace("dt_fraction = 0.05", "dt_fraction = 1.5"),
+        "time.dt",
+    );
+    refused(
+        &TRAIN.replace("tau = 1.0", "tau = 1.0\ndiffusion = 1.0"),
+        "physics.diffusion",
+    );
+    refused(
+        &TRAIN.replace("\"trains\"", "\"lattice-walkers\""),
+        "trains",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "train.toml", TRAIN);
+    let out = tmp.path().join("out");
+    run_ok(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let v = std::fs::read_to_string(out.join("velocity.csv")).unwrap();
+    assert!(v.starts_with("cell,x,region,mean,mean_err,var,var_err,theory_mean,theory_var\n"));
+    assert_eq!(v.lines().count(), 9);
+    assert!(out.join("velocity_cov.npy").exists());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["invalid_velocity_samples"], 0);
+}

@@ -8,6 +8,47 @@
 //! - [`diffusion::DiffusionRun`]: the linear-diffusion hybrid (SPEC §4), pure particle and
 //!   pure continuum runs as its special cases.
 //! - [`train::TrainRun`]: the train-model hybrid (SPEC §5).
+//!
+//! # Example
+//!
+//! The article's stochastic hybrid (lattice walkers in cells 1..10, a fluctuating explicit
+//! PDE in 11..20), run for a while; mass is conserved exactly.
+//!
+//! ```
+//! use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+//! use ar_core::{Fill, Grid};
+//! use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
+//!
+//! let grid = Grid::new(20, 1.0).unwrap();
+//! let sys = DiffusionSystem {
+//!     grid,
+//!     diffusion: 1.0,
+//!     left_density: 1000.0,
+//!     right_density: 1000.0,
+//!     dt: 0.025 * grid.dx() * grid.dx(),
+//!     layout: Layout {
+//!         particle: ParticleKind::LatticeWalkers,
+//!         continuum: ContinuumKind::Stochastic,
+//!         scheme: Scheme::Explicit,
+//!         particle_cells: 0..10,
+//!         noisy_faces: None,
+//!         handshake: Fill::Poisson,
+//!         reservoir: Fill::Poisson,
+//!         coupling: Coupling::ParticlesFirst,
+//!         substeps: 1,
+//!     },
+//! };
+//! let mut run = DiffusionRun::new(&sys, 1, 0).unwrap();
+//! let mut rngs = Streams::new(1, 0);
+//! for _ in 0..1000 {
+//!     run.step(&mut rngs);
+//! }
+//! let mut rho = vec![0.0; 20];
+//! run.observe(&mut rho);
+//! assert!(rho.iter().all(|r| *r > 500.0 && *r < 1500.0));
+//! let books = run.balance();
+//! assert!(books.discrepancy().abs() < 1e-9 * (books.left_in + books.right_in));
+//! ```
 #![deny(missing_docs)]
 
 pub mod diffusion;
