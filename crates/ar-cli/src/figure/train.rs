@@ -221,16 +221,12 @@ fn train_sys(ran: &Ran) -> anyhow::Result<&ar_core::system::TrainSystem> {
 const FULL: &str = "linear-noise theory (all particles)";
 const EXACT: &str = "exact hybrid theory";
 
-fn stochastic_case(
-    key: &'static str,
-    label: &'static str,
-    s: Shipped,
-    quick: bool,
-) -> anyhow::Result<Case> {
+/// Run one shipped config and pair it with its exact hybrid theory (solid) and the
+/// all-particle linear-noise theory (dashed) — the same pair for both figures: the
+/// stochastic hybrid should sit on both, the deterministic one only on its own.
+fn case(key: &'static str, label: &'static str, s: Shipped, quick: bool) -> anyhow::Result<Case> {
     let ran = s.run(quick)?;
     let t = train_sys(&ran)?;
-    // The exact discrete-time theory of this hybrid; the all-particle theory it should
-    // reproduce is drawn for comparison.
     let theory = exact_theory(t).with_context(|| format!("theory of {}", s.file))?;
     let full = linear_noise(t).with_context(|| format!("theory of {}", s.file))?;
     Ok(Case {
@@ -238,26 +234,6 @@ fn stochastic_case(
         label,
         ran,
         theory,
-        theory_label: EXACT,
-        compare: Some((full, FULL)),
-    })
-}
-
-fn deterministic_case(
-    key: &'static str,
-    label: &'static str,
-    s: Shipped,
-    quick: bool,
-) -> anyhow::Result<Case> {
-    let ran = s.run(quick)?;
-    let t = train_sys(&ran)?;
-    let exact = exact_theory(t).with_context(|| format!("theory of {}", s.file))?;
-    let full = linear_noise(t).with_context(|| format!("theory of {}", s.file))?;
-    Ok(Case {
-        key,
-        label,
-        ran,
-        theory: exact,
         theory_label: EXACT,
         compare: Some((full, FULL)),
     })
@@ -316,8 +292,8 @@ fn write(out: &Path, name: &str, title: String, cases: &[Case], quick: bool) -> 
 /// A run, theory or write failure.
 pub fn fig6(out: &Path, quick: bool) -> anyhow::Result<()> {
     let cases = [
-        stochastic_case("velocity_gradient", "velocity gradient", FIG6_V, quick)?,
-        stochastic_case(
+        case("velocity_gradient", "velocity gradient", FIG6_V, quick)?,
+        case(
             "density_velocity_gradient",
             "density + velocity gradients",
             FIG6_DV,
@@ -340,8 +316,8 @@ pub fn fig6(out: &Path, quick: bool) -> anyhow::Result<()> {
 /// A run, theory or write failure.
 pub fn fig7(out: &Path, quick: bool) -> anyhow::Result<()> {
     let cases = [
-        deterministic_case("velocity_gradient", "velocity gradient", FIG7_V, quick)?,
-        deterministic_case(
+        case("velocity_gradient", "velocity gradient", FIG7_V, quick)?,
+        case(
             "density_velocity_gradient",
             "density + velocity gradients",
             FIG7_DV,
