@@ -65,9 +65,9 @@ pub enum Command {
         /// Config file (TOML).
         config: PathBuf,
     },
-    /// Reproduce one of the article's figures (fig3, fig6, fig7) with theory overlaid.
+    /// Reproduce one of the article's figures (fig3, fig6, fig7) or the dynamics figure, theory overlaid.
     Figure {
-        /// `fig3`, `fig6` or `fig7`.
+        /// `fig3`, `fig6`, `fig7` or `dynamics`.
         name: String,
         /// Output folder (default `out/NAME`).
         #[arg(long)]
@@ -578,6 +578,37 @@ fn cov_of(stats: &ar_core::stats::CovarianceStats) -> Vec<f64> {
     stats.total().covariance()
 }
 
+/// `structure_factor.csv` of a run: `k,S,S_err[,theory_S]`, `S(k) = phi_k^T C phi_k` on the
+/// Dirichlet sine modes (`k = 1..=M`), the error by batch means over batch covariances.
+fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<&[f64]>) -> String {
+    let m = stats.dim();
+    let total = stats.total();
+    let sf = |b: &ar_core::stats::Moments, k: usize| -> f64 {
+        let phi = ar_theory::sine_mode(m, k);
+        (0..m)
+            .map(|i| phi[i] * (0..m).map(|j| b.cov(i, j) * phi[j]).sum::<f64>())
+            .sum()
+    };
+    let theory = theory.filter(|t| t.len() == m);
+    let mut s = String::from("k,S,S_err");
+    if theory.is_some() {
+        s.push_str(",theory_S");
+    }
+    s.push('\n');
+    for k in 1..=m {
+        s.push_str(&format!(
+            "{k},{},{}",
+            sf(&total, k),
+            stats.batch_error(|b| sf(b, k))
+        ));
+        if let Some(t) = theory {
+            s.push_str(&format!(",{}", t[k - 1]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
 fn run_files(
     cfg: &Config,
     sys: &System,
@@ -610,6 +641,10 @@ fn run_files(
         agreement["velocity"] =
             json!({ "max_abs_z_mean": max_z(&vrows).0, "max_abs_z_var": max_z(&vrows).1 });
     }
+    f.text(
+        "structure_factor.csv",
+        structure_factor_csv(&res.density, t.map(|t| &t.structure_factor[..])),
+    );
     if let Some((d, v)) = &res.lagged {
         for (l, k) in d.lags().iter().enumerate() {
             f.matrix(&format!("density_lag{k}"), m, &d.matrix(l))?;
@@ -686,6 +721,11 @@ fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files
         f.text("velocity.csv", profile_csv(&x, &reg, &rows(vm, vc), false));
         f.matrix("velocity_cov", m, vc)?;
     }
+    let mut sf = String::from("k,S\n");
+    for (k, v) in th.structure_factor.iter().enumerate() {
+        sf.push_str(&format!("{},{v}\n", k + 1));
+    }
+    f.text("structure_factor.csv", sf);
     for (k, d, v) in &th.lags {
         f.matrix(&format!("density_lag{k}"), m, d)?;
         if let Some(v) = v {

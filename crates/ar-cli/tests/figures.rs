@@ -159,7 +159,7 @@ fn quick_figures() {
     let out = std::env::var_os("ARSIM_FIGURE_OUT").map(std::path::PathBuf::from);
     let tmp = tempfile::tempdir().unwrap();
     let out = out.unwrap_or_else(|| tmp.path().to_path_buf());
-    let which = std::env::var("ARSIM_FIGURES").unwrap_or_else(|_| "fig3,fig6,fig7".into());
+    let which = std::env::var("ARSIM_FIGURES").unwrap_or_else(|_| "fig3,fig6,fig7,dynamics".into());
     let full = std::env::var_os("ARSIM_FIGURE_FULL").is_some();
     for name in which.split(',') {
         figure::figure(name, &out, !full).expect("figure");
@@ -172,4 +172,114 @@ fn quick_figures() {
         }
     }
     no_temporaries(&out);
+}
+
+/// Rows of a `structure_factor.csv`: checks the header and returns the numbers.
+fn structure_factor_rows(dir: &Path, header: &str, m: usize) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(dir.join("structure_factor.csv")).expect("written");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(header));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), m, "one row per sine mode");
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.split(',').count());
+        assert_eq!(r[0], (k + 1) as f64);
+        assert!(r.iter().all(|v| v.is_finite()), "row {k}: {r:?}");
+        assert!(r[1] > 0.0, "S(k) is a variance: {r:?}");
+    }
+    rows
+}
+
+#[test]
+fn run_and_theory_write_structure_factors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY_DIFFUSION).unwrap();
+    let out = tmp.path().join("run");
+    arsim(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let measured = structure_factor_rows(&out, "k,S,S_err,theory_S", 8);
+    for r in &measured {
+        assert!(r[2] > 0.0, "batch-means error: {r:?}");
+    }
+    let th = tmp.path().join("theory");
+    arsim(&[
+        "theory",
+        cfg.to_str().unwrap(),
+        "--out",
+        th.to_str().unwrap(),
+    ]);
+    let theory = structure_factor_rows(&th, "k,S", 8);
+    for (r, t) in measured.iter().zip(&theory) {
+        assert_eq!(r[3], t[1], "the run's theory column is the theory folder's");
+    }
+    // The trace is basis independent: sum_k S(k) = sum_i C_ii.
+    let text = std::fs::read_to_string(th.join("density.csv")).unwrap();
+    let table = ar_cli::plot::data::Table::parse(&text).unwrap();
+    let col = if table.has("var") {
+        "var"
+    } else {
+        "theory_var"
+    };
+    let trace: f64 = table.numbers(col).expect("variance column").iter().sum();
+    let total: f64 = theory.iter().map(|r| r[1]).sum();
+    assert!((total - trace).abs() < 1e-9 * trace, "{total} vs {trace}");
+
+    // Trains: the passenger structure factor.
+    let tcfg = tmp.path().join("tiny-train.toml");
+    std::fs::write(&tcfg, TINY_TRAIN).unwrap();
+    let tout = tmp.path().join("train");
+    arsim(&[
+        "run",
+        tcfg.to_str().unwrap(),
+        "--out",
+        tout.to_str().unwrap(),
+    ]);
+    structure_factor_rows(&tout, "k,S,S_err,theory_S", 6);
+}
+
+#[test]
+fn train_hybrid_two_time_theory_is_a_k_c() {
+    let cfg = ar_cli::config::parse(TINY_TRAIN).unwrap();
+    let sys = cfg.resolve().unwrap();
+    let th = ar_cli::theory::exact(&sys, &[10, 0, 1]).expect("theory");
+    let m = sys.cells();
+    assert_eq!(th.lags.len(), 3, "a discrete hybrid has a step map");
+    assert_eq!(
+        th.lags.iter().map(|l| l.0).collect::<Vec<_>>(),
+        [10, 0, 1],
+        "in the order asked"
+    );
+    // Lag 0 is the static covariance, velocities included (the same delta method).
+    let (_, d0, v0) = &th.lags[1];
+    let v0 = v0.as_ref().expect("velocities");
+    let vc = th.velocity_cov.as_ref().unwrap();
+    for q in 0..m * m {
+        assert!((d0[q] - th.density_cov[q]).abs() <= 1e-9 * th.density_cov[q].abs().max(1.0));
+        assert!((v0[q] - vc[q]).abs() <= 1e-9 * vc[q].abs().max(1e-12) + 1e-15);
+    }
+    // Correlations decay with the lag and stay finite.
+    let diag = |c: &[f64]| (0..m).map(|i| c[i * m + i]).sum::<f64>();
+    let (_, d1, v1) = &th.lags[2];
+    let (_, d10, v10) = &th.lags[0];
+    assert!(d1.iter().chain(d10).all(|v| v.is_finite()));
+    assert!(diag(d10).abs() < diag(d1) && diag(d1) < diag(d0));
+    let (v1, v10) = (v1.as_ref().unwrap(), v10.as_ref().unwrap());
+    assert!(diag(v10).abs() < diag(v0));
+    assert!(v1.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn the_dynamics_configs_measure_the_plotted_lags() {
+    for s in figure::dynamics::configs() {
+        let (cfg, _) = s.load().unwrap();
+        for k in figure::dynamics::DIAGONAL_LAGS {
+            assert!(cfg.measure.lags.contains(&k), "{}: lag {k}", s.file);
+        }
+    }
 }

@@ -1,4 +1,5 @@
-//! The article's figures, reproduced end to end: `arsim figure fig3|fig6|fig7`.
+//! The article's figures, reproduced end to end: `arsim figure fig3|fig6|fig7`, and the
+//! dynamic-correlation figure `arsim figure dynamics`.
 //!
 //! Each figure runs shipped configs (`configs/figures/*.toml`, embedded in the binary with
 //! `include_str!` so the command works from any folder; the same files can be run with
@@ -11,7 +12,10 @@
 //!   deterministic hybrids, lattice walkers (exact theory) and Gaussian walkers (the
 //!   article's method, against stand-in theories).
 //! - [`train`]: Figures 6 and 7, velocity correlations of the train-model hybrids.
+//! - [`dynamics`]: two-time correlations `<d rho_i(t + k) d rho_j(t)>` of pure particles and
+//!   the stochastic and deterministic hybrids against the exact theory `A^k C`.
 
+pub mod dynamics;
 pub mod fig3;
 pub mod train;
 
@@ -22,7 +26,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 /// The figures [`figure`] knows.
-pub const NAMES: [&str; 3] = ["fig3", "fig6", "fig7"];
+pub const NAMES: [&str; 4] = ["fig3", "fig6", "fig7", "dynamics"];
 
 /// A shipped config: its file name under `configs/figures/`, its text (embedded at build
 /// time) and the measured steps of the `--quick` variant.
@@ -51,6 +55,7 @@ pub(crate) use shipped;
 pub fn shipped_configs() -> Vec<Shipped> {
     let mut v = fig3::configs().to_vec();
     v.extend_from_slice(&train::configs());
+    v.extend_from_slice(&dynamics::configs());
     v
 }
 
@@ -145,14 +150,16 @@ impl Ran {
     }
 }
 
-/// Produce figure `name` (`fig3`, `fig6` or `fig7`) into `out` (created if needed).
+/// Produce figure `name` (`fig3`, `fig6`, `fig7` or `dynamics`) into `out` (created if needed).
 /// `quick` runs a short variant (under a minute each on two cores in release).
 ///
 /// Files written, all computed before the first is written:
 /// - `fig3`: `fig3_lattice.{png,svg}`, `fig3_gaussian.{png,svg}`, one CSV per panel
 ///   (`fig3_<walkers>_<hybrid>.csv`: `cell,x,region,var_norm,var_norm_err,theory_norm`...)
 ///   and `fig3_summary.json`;
-/// - `fig6`, `fig7`: see [`train`].
+/// - `fig6`, `fig7`: see [`train`];
+/// - `dynamics`: `dynamics.{png,svg}`, `dynamics.csv`, `dynamics_theory.csv` and
+///   `dynamics_summary.json`, see [`dynamics`].
 ///
 /// # Errors
 /// An unknown name is a [`ConfigError`] (exit code 2) that lists the known ones, raised
@@ -171,6 +178,7 @@ pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
         "fig3" => fig3::fig3(out, quick)?,
         "fig6" => train::fig6(out, quick)?,
         "fig7" => train::fig7(out, quick)?,
+        "dynamics" => dynamics::dynamics(out, quick)?,
         _ => unreachable!("checked above"),
     }
     println!(
