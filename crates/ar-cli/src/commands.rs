@@ -156,6 +156,9 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         burn_in: cfg.time.burn_in,
                         sample_every: cfg.time.sample_every,
                         lags: cfg.measure.lags.clone(),
+                        spectrum: cfg
+                            .measure
+                            .spectrum(sys.cells(), steps.unwrap_or(cfg.time.steps))?,
                         progress: false,
                     };
                     if opt.steps / opt.sample_every < 2 {
@@ -321,6 +324,12 @@ impl Meta {
             burn_in: self.config.time.burn_in,
             sample_every: self.config.time.sample_every,
             lags: self.config.measure.lags.clone(),
+            // Validated when the run started.
+            spectrum: self
+                .config
+                .measure
+                .spectrum(self.config.grid.cells, self.steps)
+                .unwrap_or(None),
             progress: false,
         }
     }
@@ -609,6 +618,60 @@ fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<
     s
 }
 
+/// Expected periodograms of the layout, where the system has a one-step map (diffusion):
+/// keyed like the measured ones, mode-major.
+fn spectrum_theory(sys: &System, layout: &(Vec<usize>, Vec<usize>, usize)) -> Option<Vec<f64>> {
+    let System::Diffusion(d) = sys else {
+        return None;
+    };
+    let st = ar_theory::diffusion::diffusion(d).ok()?;
+    let (modes, freqs, l) = layout;
+    let mut out = Vec::new();
+    for &k in modes {
+        for &m in freqs {
+            out.push(st.expected_periodogram(k, m, *l).ok()?);
+        }
+    }
+    Some(out)
+}
+
+/// `spectrum.csv`: `mode,m,omega,S[,S_err][,theory_S]` — the averaged periodogram of each sine
+/// mode at `omega = 2 pi m / L` (per continuum step), with its error over segments.
+fn spectrum_csv(
+    layout: &(Vec<usize>, Vec<usize>, usize),
+    measured: Option<&ar_core::ModeSpectrum>,
+    theory: Option<&[f64]>,
+) -> String {
+    let (modes, freqs, l) = layout;
+    let mut s = String::from("mode,m,omega,S");
+    if measured.is_some() {
+        s.push_str(",S_err");
+        if theory.is_some() {
+            s.push_str(",theory_S");
+        }
+    }
+    s.push('\n');
+    for (km, k) in modes.iter().enumerate() {
+        for (fm, m) in freqs.iter().enumerate() {
+            let omega = std::f64::consts::TAU * *m as f64 / *l as f64;
+            let j = km * freqs.len() + fm;
+            match (measured, theory) {
+                (Some(sp), th) => {
+                    let e = sp.value(km, fm);
+                    s.push_str(&format!("{k},{m},{omega},{},{}", e.value, e.err));
+                    if let Some(t) = th {
+                        s.push_str(&format!(",{}", t[j]));
+                    }
+                }
+                (None, Some(t)) => s.push_str(&format!("{k},{m},{omega},{}", t[j])),
+                (None, None) => continue,
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
 fn run_files(
     cfg: &Config,
     sys: &System,
@@ -645,6 +708,13 @@ fn run_files(
         "structure_factor.csv",
         structure_factor_csv(&res.density, t.map(|t| &t.structure_factor[..])),
     );
+    if let (Some(layout), Some(sp)) = (&opt.spectrum, &res.spectrum) {
+        let th = spectrum_theory(sys, layout);
+        f.text(
+            "spectrum.csv",
+            spectrum_csv(layout, Some(sp), th.as_deref()),
+        );
+    }
     if let Some((d, v)) = &res.lagged {
         for (l, k) in d.lags().iter().enumerate() {
             f.matrix(&format!("density_lag{k}"), m, &d.matrix(l))?;
@@ -726,6 +796,11 @@ fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files
         sf.push_str(&format!("{},{v}\n", k + 1));
     }
     f.text("structure_factor.csv", sf);
+    if let Ok(Some(layout)) = cfg.measure.spectrum(m, cfg.time.steps) {
+        if let Some(t) = spectrum_theory(sys, &layout) {
+            f.text("spectrum.csv", spectrum_csv(&layout, None, Some(&t)));
+        }
+    }
     for (k, d, v) in &th.lags {
         f.matrix(&format!("density_lag{k}"), m, d)?;
         if let Some(v) = v {

@@ -173,6 +173,62 @@ pub struct MeasureConfig {
     /// Lags (in continuum steps) of two-time correlations.
     #[serde(default)]
     pub lags: Vec<usize>,
+    /// Sine modes (1-based) whose dynamic structure factor `S(k, omega)` is measured.
+    #[serde(default)]
+    pub spectrum_modes: Vec<usize>,
+    /// Periodogram segment length `L` in continuum steps (default 4096).
+    pub spectrum_segment: Option<usize>,
+    /// Fourier indices `m` (`omega = 2 pi m / L`, `1 <= m <= L/2`); default the powers of two.
+    #[serde(default)]
+    pub spectrum_frequencies: Vec<usize>,
+}
+
+impl MeasureConfig {
+    /// The spectrum layout `(modes, frequencies, segment)`, if spectra are asked for.
+    ///
+    /// # Errors
+    /// Modes outside the grid, frequencies outside `1..=L/2`, a segment shorter than 2 or
+    /// longer than the measured steps.
+    pub fn spectrum(
+        &self,
+        cells: usize,
+        steps: u64,
+    ) -> Result<Option<(Vec<usize>, Vec<usize>, usize)>, ConfigError> {
+        if self.spectrum_modes.is_empty() {
+            if self.spectrum_segment.is_some() || !self.spectrum_frequencies.is_empty() {
+                return bad(
+                    "measure.spectrum_segment / spectrum_frequencies need measure.spectrum_modes",
+                );
+            }
+            return Ok(None);
+        }
+        let l = self.spectrum_segment.unwrap_or(4096);
+        if l < 2 || l as u64 > steps {
+            return bad(format!(
+                "measure.spectrum_segment = {l} must be within 2..=time.steps ({steps})"
+            ));
+        }
+        if let Some(&k) = self.spectrum_modes.iter().find(|&&k| k == 0 || k > cells) {
+            return bad(format!(
+                "measure.spectrum_modes: mode {k} must be within 1..={cells}"
+            ));
+        }
+        let freqs: Vec<usize> = if self.spectrum_frequencies.is_empty() {
+            (0..)
+                .map(|e| 1usize << e)
+                .take_while(|&m| 2 * m <= l)
+                .collect()
+        } else {
+            self.spectrum_frequencies.clone()
+        };
+        if let Some(&m) = freqs.iter().find(|&&m| m == 0 || 2 * m > l) {
+            return bad(format!(
+                "measure.spectrum_frequencies: index {m} must be within 1..={}",
+                l / 2
+            ));
+        }
+        Ok(Some((self.spectrum_modes.clone(), freqs, l)))
+    }
 }
 
 /// A resolved, validated system.
@@ -269,6 +325,10 @@ impl Config {
         if self.run.replicas == 0 {
             return bad("run.replicas = 0 must be at least 1");
         }
+        if self.measure.lags.contains(&0) {
+            return bad("measure.lags: lag 0 is the covariance itself; lags must be at least 1");
+        }
+        self.measure.spectrum(cells, t.steps)?;
         let layout = self.layout(cells)?;
         let p = &self.physics;
         let sys = match p.model {

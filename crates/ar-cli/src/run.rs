@@ -11,7 +11,7 @@ use crate::config::System;
 use crate::output::write_atomic;
 use anyhow::Context;
 use ar_core::stats::CovarianceStats;
-use ar_core::LagCorrelations;
+use ar_core::{LagCorrelations, ModeSpectrum};
 use ar_coupling::{
     diffusion::DiffusionRun, train::TrainRun, CouplingError, MassBalance, Simulation, Streams,
 };
@@ -46,6 +46,8 @@ pub struct RunOptions {
     pub sample_every: u64,
     /// Lags (in steps) of two-time correlations.
     pub lags: Vec<usize>,
+    /// Dynamic structure factor: (sine modes, Fourier indices, segment length).
+    pub spectrum: Option<(Vec<usize>, Vec<usize>, usize)>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
 }
@@ -78,6 +80,8 @@ pub struct RunResult {
     pub negative_events: u64,
     /// Samples left out of the velocity statistics because a train was empty.
     pub invalid_samples: u64,
+    /// Averaged periodograms of the density sine modes, if asked for.
+    pub spectrum: Option<ModeSpectrum>,
     /// Wall time in seconds.
     pub wall_seconds: f64,
 }
@@ -123,6 +127,7 @@ struct ReplicaState {
     velocity: Option<CovarianceStats>,
     lagged: Option<(LagCorrelations, Option<LagCorrelations>)>,
     invalid: u64,
+    spectrum: Option<ModeSpectrum>,
 }
 
 impl ReplicaState {
@@ -145,6 +150,10 @@ impl ReplicaState {
                 )
             }),
             invalid: 0,
+            spectrum: opt
+                .spectrum
+                .as_ref()
+                .map(|(k, f, l)| ModeSpectrum::new(m, k, f, *l)),
         })
     }
 
@@ -217,10 +226,14 @@ impl ReplicaState {
             return;
         }
         let sample = (step - opt.burn_in) % opt.sample_every == 0;
-        if self.lagged.is_none() && !sample {
+        if self.lagged.is_none() && self.spectrum.is_none() && !sample {
             return;
         }
         let valid = self.sim.sim().observe(obs);
+        if let Some(sp) = self.spectrum.as_mut() {
+            // Every measured step: the periodogram needs the whole time series.
+            sp.push(&obs[..m]);
+        }
         if let Some((ld, lv)) = self.lagged.as_mut() {
             // Lags pair observations of the measured part only; the velocity pairs skip
             // steps in which a train was empty.
@@ -253,6 +266,9 @@ impl ReplicaState {
                 lv.finish();
             }
         }
+        if let Some(sp) = self.spectrum.as_mut() {
+            sp.finish();
+        }
         let sim = self.sim.sim();
         RunResult {
             density: self.density,
@@ -261,6 +277,7 @@ impl ReplicaState {
             balances: vec![sim.balance()],
             negative_events: sim.negative_events(),
             invalid_samples: self.invalid,
+            spectrum: self.spectrum,
             wall_seconds: 0.0,
         }
     }
@@ -375,6 +392,9 @@ impl RunResult {
         self.balances.extend(r.balances);
         self.negative_events += r.negative_events;
         self.invalid_samples += r.invalid_samples;
+        if let (Some(a), Some(b)) = (self.spectrum.as_mut(), r.spectrum.as_ref()) {
+            a.merge(b);
+        }
         self.wall_seconds += r.wall_seconds;
     }
 }

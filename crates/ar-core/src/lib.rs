@@ -29,6 +29,7 @@ mod grid;
 mod lagged;
 mod method;
 pub mod seed;
+mod spectrum;
 pub mod stats;
 pub mod system;
 
@@ -37,3 +38,4 @@ pub use fill::Fill;
 pub use grid::Grid;
 pub use lagged::LagCorrelations;
 pub use method::{ContinuumMethod, Crossings, Edge, ParticleMethod};
+pub use spectrum::{sine_mode, ModeSpectrum};

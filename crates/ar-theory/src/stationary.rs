@@ -167,3 +167,47 @@ fn quad(c: MatRef<'_, f64>, phi: &[f64]) -> f64 {
         .map(|i| phi[i] * (0..m).map(|j| c[(i, j)] * phi[j]).sum::<f64>())
         .sum()
 }
+
+impl Stationary {
+    /// Expected periodogram of sine mode `k` (1-based) over segments of `seg_len` steps at
+    /// the Fourier frequency `omega_m = 2 pi m / seg_len`: the Fejér-smoothed spectrum
+    /// `E I = sum_{|s| < L} (1 - |s|/L) gamma(s) cos(omega_m s)` with
+    /// `gamma(s) = phi_k^T A^s C phi_k` — exactly what `ar_core::ModeSpectrum` estimates.
+    ///
+    /// # Errors
+    /// [`TheoryError::NoTheory`] without a one-step map (Gaussian walkers).
+    pub fn expected_periodogram(
+        &self,
+        k: usize,
+        m: usize,
+        seg_len: usize,
+    ) -> Result<f64, TheoryError> {
+        let step = self.step.as_ref().ok_or_else(|| TheoryError::NoTheory {
+            reason: "no one-step map, so no two-time correlations".into(),
+        })?;
+        let n = self.cells();
+        let phi = sine_mode(n, k);
+        // w_s = A^s C phi, gamma(s) = phi . w_s
+        let mut w: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| self.cov[i * n + j] * phi[j]).sum())
+            .collect();
+        let mut next = vec![0.0; n];
+        let omega = std::f64::consts::TAU * m as f64 / seg_len as f64;
+        let l = seg_len as f64;
+        let mut total = 0.0;
+        for s in 0..seg_len {
+            let gamma: f64 = phi.iter().zip(&w).map(|(p, x)| p * x).sum();
+            let weight = if s == 0 {
+                1.0
+            } else {
+                2.0 * (1.0 - s as f64 / l)
+            };
+            total += weight * gamma * (omega * s as f64).cos();
+            for (i, o) in next.iter_mut().enumerate() {
+                *o = (0..n).map(|j| step.a[(i, j)] * w[j]).sum();
+            }
+            std::mem::swap(&mut w, &mut next);
+        }
+        Ok(total)
+    }
+}

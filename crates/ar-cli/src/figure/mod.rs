@@ -87,6 +87,7 @@ impl Shipped {
             burn_in: cfg.time.burn_in,
             sample_every: cfg.time.sample_every,
             lags: vec![],
+            spectrum: None,
             progress: std::io::stderr().is_terminal(),
         }
     }
