@@ -620,7 +620,7 @@ fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<
 
 /// Expected periodograms of the layout, where the system has a one-step map (diffusion):
 /// keyed like the measured ones, mode-major.
-fn spectrum_theory(sys: &System, layout: &(Vec<usize>, Vec<usize>, usize)) -> Option<Vec<f64>> {
+fn spectrum_theory(sys: &System, layout: &crate::config::SpectrumLayout) -> Option<Vec<f64>> {
     let System::Diffusion(d) = sys else {
         return None;
     };
@@ -638,7 +638,7 @@ fn spectrum_theory(sys: &System, layout: &(Vec<usize>, Vec<usize>, usize)) -> Op
 /// `spectrum.csv`: `mode,m,omega,S[,S_err][,theory_S]` — the averaged periodogram of each sine
 /// mode at `omega = 2 pi m / L` (per continuum step), with its error over segments.
 fn spectrum_csv(
-    layout: &(Vec<usize>, Vec<usize>, usize),
+    layout: &crate::config::SpectrumLayout,
     measured: Option<&ar_core::ModeSpectrum>,
     theory: Option<&[f64]>,
 ) -> String {

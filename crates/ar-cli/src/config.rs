@@ -183,6 +183,10 @@ pub struct MeasureConfig {
     pub spectrum_frequencies: Vec<usize>,
 }
 
+/// The layout of a measured dynamic structure factor: (sine modes, Fourier indices,
+/// segment length in steps).
+pub type SpectrumLayout = (Vec<usize>, Vec<usize>, usize);
+
 impl MeasureConfig {
     /// The spectrum layout `(modes, frequencies, segment)`, if spectra are asked for.
     ///
@@ -193,7 +197,7 @@ impl MeasureConfig {
         &self,
         cells: usize,
         steps: u64,
-    ) -> Result<Option<(Vec<usize>, Vec<usize>, usize)>, ConfigError> {
+    ) -> Result<Option<SpectrumLayout>, ConfigError> {
         if self.spectrum_modes.is_empty() {
             if self.spectrum_segment.is_some() || !self.spectrum_frequencies.is_empty() {
                 return bad(

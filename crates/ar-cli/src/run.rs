@@ -47,7 +47,7 @@ pub struct RunOptions {
     /// Lags (in steps) of two-time correlations.
     pub lags: Vec<usize>,
     /// Dynamic structure factor: (sine modes, Fourier indices, segment length).
-    pub spectrum: Option<(Vec<usize>, Vec<usize>, usize)>,
+    pub spectrum: Option<crate::config::SpectrumLayout>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
 }

@@ -28,6 +28,7 @@ mod fill;
 mod grid;
 mod lagged;
 mod method;
+pub mod normal;
 pub mod seed;
 mod spectrum;
 pub mod stats;

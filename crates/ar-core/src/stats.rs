@@ -5,11 +5,11 @@
 //! `M2 = sum (x - mean)(x - mean)^T`. Two of them merge exactly by the pairwise formula of
 //! Chan, Golub and LeVeque (1979), so blocks of samples, batches and replicas combine
 //! without loss. [`CovarianceStats`] buffers samples in blocks of [`BLOCK`] rows and folds
-//! each block in with one matrix product (`Xc^T Xc`), which is several times faster than a
-//! rank-1 update per sample; it cuts the sample stream into batches of fixed length whose
-//! spread gives standard errors that account for autocorrelation.
+//! each block in with one symmetric rank-k update (the upper triangle of `Xc^T Xc` by
+//! register tiles, mirrored after the merge), which is several times faster than a rank-1
+//! update per sample; it cuts the sample stream into batches of fixed length whose spread
+//! gives standard errors that account for autocorrelation.
 
-use ndarray::{linalg::general_mat_mul, ArrayView2, ArrayViewMut2};
 use serde::{Deserialize, Serialize};
 
 /// Samples folded in per matrix product.
@@ -126,35 +126,198 @@ impl Moments {
         c
     }
 
-    /// Fold in a block of `rows` samples stored row-major in `block` (`rows x dim`), with one
-    /// matrix product for the centred cross-products. `scratch` must hold `dim * dim`.
-    fn push_block(&mut self, block: &mut [f64], rows: usize, scratch: &mut [f64]) {
+    /// Fold in a block of `rows` samples stored row-major in `block` (`rows x dim`): centre
+    /// the block by its own mean, form the upper triangle of `Xc^T Xc` by matrix products
+    /// on row stripes (the lower triangle is never computed), and merge it in place (Chan),
+    /// leaving the strict lower triangle of `m2` out of date until [`Moments::mirror`] (so
+    /// that `m2` ends exactly symmetric). `work` is reused scratch.
+    fn push_block(&mut self, block: &mut [f64], rows: usize, work: &mut Work) {
         let d = self.dim();
-        if rows == 0 {
+        if rows == 0 || d == 0 {
             return;
         }
-        let mut bm = vec![0.0; d];
-        for r in 0..rows {
-            for (m, x) in bm.iter_mut().zip(&block[r * d..(r + 1) * d]) {
+        let bm = &mut work.mean;
+        bm.clear();
+        bm.resize(d, 0.0);
+        for x in block[..rows * d].chunks_exact(d) {
+            for (m, x) in bm.iter_mut().zip(x) {
                 *m += x;
             }
         }
         let inv = 1.0 / rows as f64;
         bm.iter_mut().for_each(|m| *m *= inv);
-        for r in 0..rows {
-            for (x, m) in block[r * d..(r + 1) * d].iter_mut().zip(&bm) {
+        for x in block[..rows * d].chunks_exact_mut(d) {
+            for (x, m) in x.iter_mut().zip(bm.iter()) {
                 *x -= m;
             }
         }
-        let xc = ArrayView2::from_shape((rows, d), &block[..rows * d]).expect("block shape");
-        let mut s = ArrayViewMut2::from_shape((d, d), scratch).expect("scratch shape");
-        general_mat_mul(1.0, &xc.t(), &xc, 0.0, &mut s);
-        let blockm = Moments {
-            n: rows as u64,
-            mean: bm,
-            m2: s.as_slice().expect("contiguous").to_vec(),
+        // Chan's merge of the block's moments, fused into the product's write-out:
+        // `m2[i][j] += S[i][j] + w d_i d_j` with `d = block mean - mean` (the first block is
+        // copied).
+        let (na, nb) = (self.n as f64, rows as f64);
+        let n = na + nb;
+        let delta = &mut work.delta;
+        delta.clear();
+        delta.extend(bm.iter().zip(&self.mean).map(|(b, a)| b - a));
+        let fold = Fold {
+            w: na * nb / n,
+            delta,
+            first: self.n == 0,
         };
-        self.merge(&blockm);
+        let m2 = &mut self.m2;
+        syrk_upper(&block[..rows * d], rows, d, m2, &fold);
+        if self.n == 0 {
+            self.mean.copy_from_slice(bm);
+        } else {
+            for (m, b) in self.mean.iter_mut().zip(bm.iter()) {
+                *m += (b - *m) * nb / n;
+            }
+        }
+        self.n += rows as u64;
+    }
+
+    /// Copy the upper triangle of `m2` onto the lower one (after [`Moments::push_block`],
+    /// which leaves the lower one out of date).
+    fn mirror(&mut self) {
+        let d = self.dim();
+        let m2 = &mut self.m2;
+        // Mirror by 16 x 16 tiles (a column-order sweep would touch a cache line per entry).
+        const T: usize = 16;
+        for bi in (0..d).step_by(T) {
+            for bj in (0..=bi).step_by(T) {
+                for i in bi..(bi + T).min(d) {
+                    for j in bj..(bj + T).min(i) {
+                        m2[i * d + j] = m2[j * d + i];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// How a product entry `S[i][j]` is folded into `c[i][j]`: stored (`first`), or added with
+/// Chan's correction, `c[i][j] += S[i][j] + (w delta_i) delta_j`.
+struct Fold<'a> {
+    w: f64,
+    delta: &'a [f64],
+    first: bool,
+}
+
+impl Fold<'_> {
+    #[inline(always)]
+    fn row(&self, c: &mut [f64], i: usize, acc: &[f64], j0: usize) {
+        if self.first {
+            c.copy_from_slice(acc);
+        } else {
+            let wdi = self.w * self.delta[i];
+            for ((c, s), dj) in c.iter_mut().zip(acc).zip(&self.delta[j0..]) {
+                *c += s + wdi * dj;
+            }
+        }
+    }
+}
+
+/// Folds the upper triangle (`j >= i`, and some entries just below it) of `S = x^T x`, for
+/// `x` row-major `rows x d`, into `c` (row-major `d x d`) as `fold` says; the strict lower
+/// triangle of `c` is left unspecified. A symmetric rank-k update by `4 x 8` register tiles
+/// that read the rows of `x` directly (no packing: a block is `64 x dim` and stays in
+/// cache), each tile folded in as it leaves the registers.
+///
+/// Every entry is the fused multiply-add chain `sum_r x[r][i] x[r][j]` in row order,
+/// whatever the instruction set (`f64::mul_add` is correctly rounded everywhere), so the
+/// bits do not depend on the machine; AVX2 + FMA are only used when present.
+fn syrk_upper(x: &[f64], rows: usize, d: usize, c: &mut [f64], fold: &Fold) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the features were just detected.
+            unsafe { syrk_upper_avx2(x, rows, d, c, fold) };
+            return;
+        }
+    }
+    syrk_upper_generic(x, rows, d, c, fold);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn syrk_upper_avx2(x: &[f64], rows: usize, d: usize, c: &mut [f64], fold: &Fold) {
+    syrk_upper_generic(x, rows, d, c, fold);
+}
+
+#[inline(always)]
+fn syrk_upper_generic(x: &[f64], rows: usize, d: usize, c: &mut [f64], fold: &Fold) {
+    let mut i0 = 0;
+    while i0 < d {
+        let mi = (d - i0).min(4);
+        let mut j0 = i0 - i0 % 8;
+        while j0 < d {
+            let mj = (d - j0).min(8);
+            match (mi, mj) {
+                (4, 8) => tile::<4, 8>(x, rows, d, i0, j0, c, fold),
+                (4, 4) => tile::<4, 4>(x, rows, d, i0, j0, c, fold),
+                _ => {
+                    for i in i0..i0 + mi {
+                        for j in j0..j0 + mj {
+                            let mut acc = 0.0f64;
+                            for r in 0..rows {
+                                acc = x[r * d + i].mul_add(x[r * d + j], acc);
+                            }
+                            fold.row(&mut c[i * d + j..i * d + j + 1], i, &[acc], j);
+                        }
+                    }
+                }
+            }
+            j0 += mj;
+        }
+        i0 += mi;
+    }
+}
+
+#[inline(always)]
+fn tile<const MI: usize, const MJ: usize>(
+    x: &[f64],
+    rows: usize,
+    d: usize,
+    i0: usize,
+    j0: usize,
+    c: &mut [f64],
+    fold: &Fold,
+) {
+    let mut acc = [[0.0f64; MJ]; MI];
+    for xr in x[..rows * d].chunks_exact(d) {
+        let xi: &[f64; MI] = xr[i0..i0 + MI].try_into().expect("tile rows");
+        let xj: &[f64; MJ] = xr[j0..j0 + MJ].try_into().expect("tile columns");
+        for (acc, &a) in acc.iter_mut().zip(xi) {
+            for (s, &b) in acc.iter_mut().zip(xj) {
+                *s = a.mul_add(b, *s);
+            }
+        }
+    }
+    for (a, acc) in acc.iter().enumerate() {
+        let i = i0 + a;
+        fold.row(&mut c[i * d + j0..i * d + j0 + MJ], i, acc, j0);
+    }
+}
+
+/// Scratch of [`CovarianceStats`]: the block mean and its offset from the running mean, kept between
+/// blocks so that a flush allocates nothing. Not part of the state: never serialized, equal
+/// to any other, and cloned empty (it is rebuilt on first use).
+#[derive(Debug, Default)]
+struct Work {
+    mean: Vec<f64>,
+    delta: Vec<f64>,
+}
+
+impl Clone for Work {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl PartialEq for Work {
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -173,7 +336,7 @@ pub struct Estimate {
 /// Serializes completely, including the samples buffered but not yet folded in (the first
 /// `rows` rows of the block buffer), so that a restored accumulator folds the same blocks
 /// and gives bit-identical results after further pushes.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(try_from = "CovarianceState")]
 pub struct CovarianceStats {
     dim: usize,
@@ -187,6 +350,23 @@ pub struct CovarianceStats {
     block: Vec<f64>,
     /// Buffered rows, `< BLOCK` between pushes.
     rows: usize,
+    /// Whether the lower triangle of `current.m2` is out of date (blocks folded in since the
+    /// last [`Moments::mirror`]); every reader sees `current` mirrored
+    /// ([`CovarianceStats::settled`]), so this is invisible from outside.
+    stale: bool,
+    /// Scratch of the block fold (not serialized, ignored by `==`).
+    work: Work,
+}
+
+impl PartialEq for CovarianceStats {
+    fn eq(&self, o: &Self) -> bool {
+        self.dim == o.dim
+            && self.batch_len == o.batch_len
+            && self.batches == o.batches
+            && *self.settled() == *o.settled()
+            && self.block == o.block
+            && self.rows == o.rows
+    }
 }
 
 /// The serialized form of [`CovarianceStats`]: the block buffer cut to its `rows` rows.
@@ -217,7 +397,7 @@ impl Serialize for CovarianceStats {
             dim: self.dim,
             batch_len: self.batch_len,
             batches: &self.batches,
-            current: &self.current,
+            current: &self.settled(),
             block: &self.block[..self.rows * self.dim],
             rows: self.rows,
         }
@@ -261,6 +441,8 @@ impl TryFrom<CovarianceState> for CovarianceStats {
             current: c.current,
             block,
             rows: c.rows,
+            stale: false,
+            work: Work::default(),
         })
     }
 }
@@ -275,6 +457,8 @@ impl CovarianceStats {
             current: Moments::new(dim),
             block: Vec::new(),
             rows: 0,
+            stale: false,
+            work: Work::default(),
         }
     }
 
@@ -305,6 +489,7 @@ impl CovarianceStats {
         if self.rows == BLOCK || in_batch == self.batch_len {
             self.flush();
             if self.current.count() == self.batch_len {
+                self.settle();
                 let done = std::mem::replace(&mut self.current, Moments::new(d));
                 self.batches.push(done);
             }
@@ -315,10 +500,29 @@ impl CovarianceStats {
         if self.rows == 0 {
             return;
         }
-        let mut scratch = vec![0.0; self.dim * self.dim];
         self.current
-            .push_block(&mut self.block, self.rows, &mut scratch);
+            .push_block(&mut self.block, self.rows, &mut self.work);
         self.rows = 0;
+        self.stale = true;
+    }
+
+    /// Bring the lower triangle of `current.m2` up to date.
+    fn settle(&mut self) {
+        if self.stale {
+            self.current.mirror();
+            self.stale = false;
+        }
+    }
+
+    /// `current` with its lower triangle up to date (a mirrored copy if it is stale).
+    fn settled(&self) -> std::borrow::Cow<'_, Moments> {
+        if self.stale {
+            let mut m = self.current.clone();
+            m.mirror();
+            std::borrow::Cow::Owned(m)
+        } else {
+            std::borrow::Cow::Borrowed(&self.current)
+        }
     }
 
     /// Fold buffered samples in. A partial last batch is kept as a batch of its own only if
@@ -326,6 +530,7 @@ impl CovarianceStats {
     /// that batches stay comparable in length.
     pub fn finish(&mut self) {
         self.flush();
+        self.settle();
         if self.current.count() == 0 {
             return;
         }
@@ -360,7 +565,7 @@ impl CovarianceStats {
         for b in &self.batches {
             t.merge(b);
         }
-        t.merge(&self.current);
+        t.merge(&self.settled());
         t
     }
 
@@ -466,6 +671,80 @@ mod tests {
                     prop_assert!((t.cov(i, j) - c[i * 3 + j]).abs() <= s);
                     prop_assert!((w.cov(i, j) - c[i * 3 + j]).abs() <= s);
                 }
+            }
+        }
+    }
+
+    /// Dimensions that exercise every tile shape of `syrk_upper` (full `4 x 8` tiles, the
+    /// `4 x 4` edge and the scalar edges), partial blocks and several blocks per batch.
+    #[test]
+    fn blocked_agrees_with_naive_for_tiled_dimensions() {
+        use rand::Rng;
+        let mut rng = crate::seed::stream(5, 0, crate::seed::Component::Other(0));
+        for d in [1usize, 4, 7, 8, 12, 13, 37, 100] {
+            for n in [2usize, 63, 64, 65, 200] {
+                let xs: Vec<Vec<f64>> = (0..n)
+                    .map(|_| (0..d).map(|_| 5.0 + rng.random::<f64>()).collect())
+                    .collect();
+                let (m, c) = naive(&xs);
+                let mut s = CovarianceStats::new(d, 150);
+                for x in &xs {
+                    s.push(x);
+                }
+                s.finish();
+                let t = s.total();
+                for i in 0..d {
+                    assert!((t.mean()[i] - m[i]).abs() <= 1e-12, "d {d} n {n} mean {i}");
+                    for j in 0..d {
+                        assert!(
+                            (t.cov(i, j) - c[i * d + j]).abs() <= 1e-12,
+                            "d {d} n {n} cov ({i}, {j}): {} vs {}",
+                            t.cov(i, j),
+                            c[i * d + j]
+                        );
+                        // One batch: no general `Moments::merge` (whose `w di dj` rounds
+                        // differently from `w dj di`), so exactly symmetric.
+                        if n <= 150 {
+                            assert_eq!(t.cov(i, j).to_bits(), t.cov(j, i).to_bits());
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The deferred mirror is invisible: a stale accumulator equals, totals and continues
+    /// bit-identically as a settled copy of it.
+    #[test]
+    fn deferred_mirror_is_invisible() {
+        let d = 13;
+        let x =
+            |k: usize| -> Vec<f64> { (0..d).map(|i| ((k * d + i) as f64 * 0.61).sin()).collect() };
+        let mut a = CovarianceStats::new(d, 1000);
+        for k in 0..100 {
+            a.push(&x(k));
+        }
+        assert!(a.stale);
+        let mut b = a.clone();
+        b.settle();
+        assert!(!b.stale);
+        assert_eq!(a, b);
+        assert_eq!(a.total(), b.total());
+        for k in 100..1300 {
+            a.push(&x(k));
+            b.push(&x(k));
+            if k % 97 == 0 {
+                b.settle();
+            }
+        }
+        assert_eq!(a, b);
+        a.finish();
+        b.finish();
+        assert_eq!(a.batches(), b.batches());
+        let t = a.total();
+        for i in 0..d {
+            for j in 0..d {
+                assert_eq!(t.cov(i, j).to_bits(), t.cov(j, i).to_bits());
             }
         }
     }

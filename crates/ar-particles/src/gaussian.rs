@@ -3,9 +3,9 @@
 
 use crate::walkers::FillSampler;
 use crate::{ParticleError, WalkerParams};
+use ar_core::normal::{fill_standard_normal, standard_normal};
 use ar_core::{Crossings, Fill, ParticleMethod};
 use rand::Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// Walkers at real positions in `[0, n dx)`; each step every walker moves by
@@ -37,6 +37,9 @@ pub struct GaussianWalkers {
     left: FillSampler,
     right: FillSampler,
 }
+
+/// Block walkers moved per chunk: their normals are drawn first in one tight loop.
+const CHUNK: usize = 256;
 
 impl GaussianWalkers {
     /// A block whose cell `i` holds `fill.sample(initial_density[i] * dx)` walkers at
@@ -142,17 +145,38 @@ impl GaussianWalkers {
     }
 
     /// The step with the normal deviates drawn by `normal` (tests script them).
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn step_with<R, N>(
         &mut self,
         left: f64,
         right: f64,
         rng: &mut R,
-        mut normal: N,
+        normal: N,
     ) -> Crossings
     where
         R: Rng + ?Sized,
         N: FnMut(&mut R) -> f64,
+    {
+        self.step_impl(left, right, rng, normal, |r, z, normal| {
+            z.iter_mut().for_each(|v| *v = normal(r));
+        })
+    }
+
+    /// The step; `fill(rng, z, normal)` must fill `z` with what as many calls of `normal`
+    /// in a row would give (the block walkers' normals are drawn a chunk at a time).
+    #[inline(always)]
+    fn step_impl<R, N, F>(
+        &mut self,
+        left: f64,
+        right: f64,
+        rng: &mut R,
+        mut normal: N,
+        mut fill: F,
+    ) -> Crossings
+    where
+        R: Rng + ?Sized,
+        N: FnMut(&mut R) -> f64,
+        F: FnMut(&mut R, &mut [f64], &mut N),
     {
         let (sigma, length, inv_dx, dx) = (self.sigma, self.length, self.inv_dx, self.params.dx);
         let last = self.counts.len() - 1;
@@ -160,20 +184,32 @@ impl GaussianWalkers {
         counts.iter_mut().for_each(|c| *c = 0);
         let mut out = Crossings::default();
 
-        // Block walkers: move, count leavers, compact the stayers, bin.
-        let mut kept = 0;
-        for j in 0..self.positions.len() {
-            let x = self.positions[j] + sigma * normal(rng);
-            if x < 0.0 {
-                out.left_out += 1;
-            } else if x >= length {
-                out.right_out += 1;
-            } else {
-                self.positions[kept] = x;
-                kept += 1;
-                counts[((x * inv_dx) as usize).min(last)] += 1;
-            }
+        // Block walkers, in chunks: draw the chunk's normals (storage order), then move,
+        // count leavers, compact the stayers in place and bin them.
+        let total = self.positions.len();
+        let positions = &mut self.positions[..];
+        let mut z = [0.0f64; CHUNK];
+        let (mut kept, mut left_out, mut right_out) = (0, 0, 0);
+        let mut start = 0;
+        while start < total {
+            let len = CHUNK.min(total - start);
+            let z = &mut z[..len];
+            fill(rng, z, &mut normal);
+            let (k, l, r) = move_chunk(
+                &mut positions[..start + len],
+                start,
+                z,
+                (sigma, length, inv_dx),
+                counts,
+                kept,
+            );
+            kept = k;
+            left_out += l;
+            right_out += r;
+            start += len;
         }
+        out.left_out = left_out;
+        out.right_out = right_out;
         self.positions.truncate(kept);
 
         // Reservoir bands: band cell k spans [-(k+1) dx, -k dx) on the left and
@@ -211,6 +247,40 @@ impl GaussianWalkers {
     }
 }
 
+/// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`,
+/// compacts the stayers to `kept..` and bins them into `counts`. Returns the new
+/// `kept` and the left and right leavers. Not inlined: its own register allocation keeps the
+/// loop free of spills.
+#[inline(never)]
+fn move_chunk(
+    block: &mut [f64],
+    start: usize,
+    z: &[f64],
+    (sigma, length, inv_dx): (f64, f64, f64),
+    counts: &mut [u64],
+    mut kept: usize,
+) -> (usize, u64, u64) {
+    let (mut left_out, mut right_out) = (0, 0);
+    let last = counts.len() - 1;
+    let z = &z[..block.len() - start];
+    for (j, &zj) in (start..).zip(z) {
+        let x = block[j] + sigma * zj;
+        if x < 0.0 {
+            left_out += 1;
+        } else if x >= length {
+            right_out += 1;
+        } else {
+            // kept <= j: in bounds, and the old value at `kept` is already read.
+            block[kept] = x;
+            kept += 1;
+            // 0 <= x * inv_dx < 2^63: `as i64` is the exact floor, cheaper than `as usize`.
+            let c = ((x * inv_dx) as i64 as usize).min(last);
+            counts[c] += 1;
+        }
+    }
+    (kept, left_out, right_out)
+}
+
 impl ParticleMethod for GaussianWalkers {
     fn cells(&self) -> usize {
         self.counts.len()
@@ -231,6 +301,8 @@ impl ParticleMethod for GaussianWalkers {
     /// One step with reservoir (or handshake) densities `left`, `right` filling the bands
     /// (negative or NaN densities send no walkers, as [`Fill::sample`]).
     fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
-        self.step_with(left, right, rng, |r| r.sample(StandardNormal))
+        self.step_impl(left, right, rng, standard_normal, |r, z, _| {
+            fill_standard_normal(r, z);
+        })
     }
 }

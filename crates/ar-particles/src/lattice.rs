@@ -117,7 +117,7 @@ impl LatticeWalkers {
     fn inject<R: Rng + ?Sized>(
         sampler: &mut FillSampler,
         fill: Fill,
-        hop: &BinomialTable,
+        hop: &mut BinomialTable,
         lambda: f64,
         g: f64,
         dx: f64,
@@ -154,7 +154,7 @@ impl ParticleMethod for LatticeWalkers {
         let e_l = Self::inject(
             &mut self.left,
             self.params.left_fill,
-            &self.hop_right,
+            &mut self.hop_right,
             lambda,
             left,
             dx,
@@ -163,7 +163,7 @@ impl ParticleMethod for LatticeWalkers {
         let e_r = Self::inject(
             &mut self.right,
             self.params.right_fill,
-            &self.hop_right,
+            &mut self.hop_right,
             lambda,
             right,
             dx,

@@ -37,19 +37,101 @@ pub(crate) fn fc(k: f64) -> f64 {
     (1.0 / 12.0 - x2 * (1.0 / 360.0 - x2 * (1.0 / 1260.0 - x2 * (1.0 / 1680.0 - x2 / 1188.0)))) / x
 }
 
+/// Entries of the [`fc`] table ([`fc_cached`]): 64 KB, covering the `k` and `n - k` of every
+/// `n` the per-`n` set-up tables of [`crate::walkers::BinomialTable`] hold.
+const FC_TABLE_LEN: usize = 1 << 13;
+
+/// [`fc`] by table lookup where tabulated: the table holds `fc(k)` itself, so the value is
+/// bit-identical.
+#[inline]
+fn fc_cached(k: f64) -> f64 {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    let t = TABLE.get_or_init(|| (0..FC_TABLE_LEN).map(|k| fc(k as f64)).collect());
+    match t.get(k as usize) {
+        Some(&v) => v,
+        None => fc(k),
+    }
+}
+
+/// Everything a BTRS draw needs that depends on `(n, p)` alone: built once per `n` and kept
+/// by the caller when `p` is fixed and `n` recurs (a pure function of `(n, p)`, so a kept and
+/// a fresh set-up give the same draws).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BtrsSetup {
+    nf: f64,
+    a: f64,
+    b: f64,
+    c: f64,
+    alpha: f64,
+    v_r: f64,
+    m: f64,
+    /// `ln f(m)` up to the terms that cancel against `ln f(k)` (slow path only).
+    h: f64,
+}
+
+impl BtrsSetup {
+    /// A placeholder that is the set-up of no `n` (see [`BtrsSetup::is_for`]).
+    pub(crate) const EMPTY: Self = Self {
+        nf: f64::NAN,
+        a: 0.0,
+        b: 0.0,
+        c: 0.0,
+        alpha: 0.0,
+        v_r: 0.0,
+        m: 0.0,
+        h: 0.0,
+    };
+
+    /// Whether this is a set-up for `n` (never for [`BtrsSetup::EMPTY`]).
+    #[inline]
+    pub(crate) fn is_for(&self, n: u64) -> bool {
+        self.nf == n as f64
+    }
+
+    /// The set-up of `Bin(n, p)`, `0 < p <= 1/2`, `n p >= 10`, `lpq = ln(p / (1 - p))`.
+    pub(crate) fn new(n: u64, p: f64, lpq: f64) -> Self {
+        let nf = n as f64;
+        let q = 1.0 - p;
+        let spq = (nf * p * q).sqrt();
+        let b = 1.15 + 2.53 * spq;
+        let a = -0.0873 + 0.0248 * b + 0.01 * p;
+        let c = nf * p + 0.5;
+        let alpha = (2.83 + 5.1 / b) * spq;
+        let v_r = 0.92 - 4.2 / b;
+        let m = ((nf + 1.0) * p).floor();
+        let h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
+        Self {
+            nf,
+            a,
+            b,
+            c,
+            alpha,
+            v_r,
+            m,
+            h,
+        }
+    }
+}
+
 /// One draw of `Bin(n, p)` for `0 < p <= 1/2` and `n p >= 10`; `lpq = ln(p / (1 - p))`.
+#[cfg(test)]
 pub(crate) fn btrs<R: Rng + ?Sized>(n: u64, p: f64, lpq: f64, rng: &mut R) -> u64 {
-    let nf = n as f64;
-    let q = 1.0 - p;
-    let spq = (nf * p * q).sqrt();
-    let b = 1.15 + 2.53 * spq;
-    let a = -0.0873 + 0.0248 * b + 0.01 * p;
-    let c = nf * p + 0.5;
-    let alpha = (2.83 + 5.1 / b) * spq;
-    let v_r = 0.92 - 4.2 / b;
-    let m = ((nf + 1.0) * p).floor();
-    // ln f(m) up to the terms that cancel against ln f(k); only the slow path needs it.
-    let mut h = f64::NAN;
+    btrs_with(&BtrsSetup::new(n, p, lpq), lpq, rng)
+}
+
+/// One BTRS draw with a prepared set-up ([`BtrsSetup::new`] with the same `lpq`).
+#[inline]
+pub(crate) fn btrs_with<R: Rng + ?Sized>(s: &BtrsSetup, lpq: f64, rng: &mut R) -> u64 {
+    let BtrsSetup {
+        nf,
+        a,
+        b,
+        c,
+        alpha,
+        v_r,
+        m,
+        h,
+    } = *s;
     loop {
         let u = rng.random::<f64>() - 0.5;
         let v: f64 = rng.random();
@@ -63,14 +145,11 @@ pub(crate) fn btrs<R: Rng + ?Sized>(n: u64, p: f64, lpq: f64, rng: &mut R) -> u6
             return k as u64;
         }
         let lv = (v * alpha / (a / (us * us) + b)).ln();
-        if h.is_nan() {
-            h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
-        }
         let lf = h
             + (nf + 1.0) * ((nf - m + 1.0) / (nf - k + 1.0)).ln()
             + (k + 0.5) * (((nf - k + 1.0) / (k + 1.0)).ln() + lpq)
-            - fc(k)
-            - fc(nf - k);
+            - fc_cached(k)
+            - fc_cached(nf - k);
         if lv <= lf {
             return k as u64;
         }

@@ -1,7 +1,7 @@
 //! Samplers that the hot loops keep between steps, so that a parameter that repeats does
 //! not rebuild its distribution (SPEC §9: a rebuild costs more than the draw).
 
-use super::btrs::btrs;
+use super::btrs::{btrs_with, BtrsSetup};
 use ar_core::Fill;
 use rand::Rng;
 use rand_distr::{Binomial, Distribution, Poisson};
@@ -79,8 +79,13 @@ impl From<FillSampler> for Fill {
 /// While `n min(p, 1-p) < 10` the draw is rand_distr's inversion (BINV), whose set-up
 /// computes `q^n` with a `powf` that costs as much as the draw itself: for `n` below
 /// [`TABLE_MAX`] those samplers are built once and looked up (table and fresh sampler are
-/// the same value, so the draws are identical). Beyond, [`btrs`] (transformed rejection,
-/// about half the cost of rand_distr's BTPE and a set-up of one square root).
+/// the same value, so the draws are identical). Beyond, BTRS ([`btrs_with`], transformed
+/// rejection, about half the cost of rand_distr's BTPE), whose set-up (a square root, two
+/// divisions, and the logarithm and Stirling terms of the mode) depends on `(n, p)`: for
+/// `n <` [`SETUP_MAX`] it is built on the first draw with that `n` and kept (a pure function
+/// of `(n, p)`, so kept and fresh set-ups draw the same bits). In the lattice `n` is a cell's
+/// count, which changes every step but stays within a few standard deviations of its
+/// mean, so after the first steps nearly every draw finds its set-up built.
 ///
 /// Serializes as `p` alone and is rebuilt by [`BinomialTable::new`] on restore: everything
 /// else is a deterministic function of `p` (and `ln q/(1-q)` is `-inf` for `p` = 0 or 1,
@@ -95,7 +100,13 @@ pub(crate) struct BinomialTable {
     /// `ln(q / (1 - q))`.
     lqq: f64,
     table: Vec<Binomial>,
+    /// BTRS set-ups by `n`, built on demand (an entry whose `nf != n` is not built yet).
+    setups: Vec<BtrsSetup>,
 }
+
+/// `n` below which BTRS set-ups are kept (64 bytes each, allocated up to the largest `n`
+/// drawn).
+const SETUP_MAX: u64 = 1 << 13;
 
 /// Most table entries kept (40 bytes each).
 const TABLE_MAX: usize = 512;
@@ -121,12 +132,13 @@ impl BinomialTable {
             flipped: p > 0.5,
             lqq: (q / (1.0 - q)).ln(),
             table,
+            setups: Vec::new(),
         }
     }
 
     /// One draw of `Bin(n, p)`; no draw at all for `n = 0`.
     #[inline]
-    pub(crate) fn sample<R: Rng + ?Sized>(&self, n: u64, rng: &mut R) -> u64 {
+    pub(crate) fn sample<R: Rng + ?Sized>(&mut self, n: u64, rng: &mut R) -> u64 {
         if n == 0 {
             return 0;
         }
@@ -137,7 +149,18 @@ impl BinomialTable {
         if (n as f64) * self.q < 10.0 {
             return binomial(n, self.p).sample(rng);
         }
-        let k = btrs(n, self.q, self.lqq, rng);
+        let k = if n < SETUP_MAX {
+            let i = n as usize;
+            if self.setups.len() <= i {
+                self.setups.resize(i + 1, BtrsSetup::EMPTY);
+            }
+            if !self.setups[i].is_for(n) {
+                self.setups[i] = BtrsSetup::new(n, self.q, self.lqq);
+            }
+            btrs_with(&self.setups[i], self.lqq, rng)
+        } else {
+            btrs_with(&BtrsSetup::new(n, self.q, self.lqq), self.lqq, rng)
+        };
         if self.flipped {
             n - k
         } else {
@@ -171,6 +194,7 @@ fn binomial(n: u64, p: f64) -> Binomial {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::walkers::btrs::btrs;
     use ar_core::seed;
 
     #[test]
@@ -191,7 +215,7 @@ mod tests {
 
     #[test]
     fn table_draws_the_bits_of_rand_distr_while_n_p_is_small() {
-        let t = BinomialTable::new(0.025);
+        let mut t = BinomialTable::new(0.025);
         let mut a = seed::stream(4, 0, seed::Component::Other(1));
         let mut b = a.clone();
         for n in [1u64, 7, 398, 399, 3] {
@@ -201,7 +225,7 @@ mod tests {
             );
         }
         // n p >= 10: BTRS; flipped for p > 1/2.
-        let t = BinomialTable::new(0.75);
+        let mut t = BinomialTable::new(0.75);
         assert_eq!(
             t.sample(600, &mut a.clone()),
             600 - btrs(600, 0.25, (1.0f64 / 3.0).ln(), &mut a)
@@ -210,11 +234,32 @@ mod tests {
         assert_eq!(BinomialTable::new(1.0).sample(17, &mut a), 17);
         assert_eq!(BinomialTable::new(0.0).sample(17, &mut a), 0);
         // Beyond the table but n p < 10: a fresh rand_distr sampler.
-        let t = BinomialTable::new(0.001);
+        let mut t = BinomialTable::new(0.001);
         let mut b = a.clone();
         assert_eq!(
             t.sample(5000, &mut a),
             Binomial::new(5000, 0.001).unwrap().sample(&mut b)
         );
+    }
+
+    /// The kept BTRS set-ups are pure functions of `(n, p)`: drawing through the table with
+    /// `n` repeating, growing, shrinking and beyond [`SETUP_MAX`] gives the bits of a fresh
+    /// [`btrs`] per draw (whose distribution `btrs_has_the_binomial_distribution` tests).
+    #[test]
+    fn kept_btrs_setups_draw_the_bits_of_fresh_ones() {
+        for p in [0.025f64, 0.3, 0.8] {
+            let mut t = BinomialTable::new(p);
+            let q = p.min(1.0 - p);
+            let lqq = (q / (1.0 - q)).ln();
+            let mut a = seed::stream(9, 0, seed::Component::Other(2));
+            let mut b = a.clone();
+            for &n in &[
+                1000u64, 1000, 1003, 998, 1000, 5000, 8191, 8192, 20_000, 1003, 998, 700, 1000,
+            ] {
+                let k = btrs(n, q, lqq, &mut b);
+                let fresh = if p > 0.5 { n - k } else { k };
+                assert_eq!(t.sample(n, &mut a), fresh, "p = {p}, n = {n}");
+            }
+        }
     }
 }
