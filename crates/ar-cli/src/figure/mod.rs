@@ -16,6 +16,7 @@
 //!   the stochastic and deterministic hybrids against the exact theory `A^k C`.
 
 pub mod dynamics;
+pub mod dynamics_train;
 pub mod fig3;
 pub mod train;
 
@@ -26,7 +27,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 /// The figures [`figure`] knows.
-pub const NAMES: [&str; 4] = ["fig3", "fig6", "fig7", "dynamics"];
+pub const NAMES: [&str; 5] = ["fig3", "fig6", "fig7", "dynamics", "dynamics-train"];
 
 /// A shipped config: its file name under `configs/figures/`, its text (embedded at build
 /// time) and the measured steps of the `--quick` variant.
@@ -56,6 +57,7 @@ pub fn shipped_configs() -> Vec<Shipped> {
     let mut v = fig3::configs().to_vec();
     v.extend_from_slice(&train::configs());
     v.extend_from_slice(&dynamics::configs());
+    v.extend_from_slice(&dynamics_train::configs());
     v
 }
 
@@ -180,6 +182,7 @@ pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
         "fig6" => train::fig6(out, quick)?,
         "fig7" => train::fig7(out, quick)?,
         "dynamics" => dynamics::dynamics(out, quick)?,
+        "dynamics-train" => dynamics_train::dynamics_train(out, quick)?,
         _ => unreachable!("checked above"),
     }
     println!(
