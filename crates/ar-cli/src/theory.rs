@@ -65,12 +65,20 @@ pub fn exact(sys: &System, lags: &[usize]) -> Result<Theory, String> {
             };
             let density_cov = flat(&th.cov_n);
             let m = th.mean_n.len();
-            // Two-time theory exists only where the theory is a step map (the discrete
-            // hybrids, `step` is `Some`); otherwise `lags` stays empty and the lag files of
-            // a run carry no theory.
-            let lags = match &th.step {
-                Some(step) => train_lags(&th, step, lags)?,
-                None => Vec::new(),
+            // Two-time theory needs a step map. The hybrids' theory is one; for pure particle
+            // trains (continuous-time theory) and pure continua the discrete-time theory of
+            // the driver's own step covers the layout too, and agrees with the static theory
+            // (to 1e-9 for particles, exactly for continua).
+            let lags = if lags.is_empty() {
+                Vec::new()
+            } else if let Some(step) = &th.step {
+                train_lags(&th, step, lags)?
+            } else {
+                let d = ar_theory::train::discrete_hybrid(t).map_err(|e| e.to_string())?;
+                match &d.step {
+                    Some(step) => train_lags(&d, step, lags)?,
+                    None => Vec::new(),
+                }
             };
             Ok(Theory {
                 structure_factor: structure_factor(m, &density_cov),

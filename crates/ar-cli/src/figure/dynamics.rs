@@ -19,15 +19,14 @@
 //! on a dense set of lags) and `dynamics_summary.json` (max |z| per system and the key
 //! numbers).
 
+use super::lagged::{self, dense_lags, measured, Point};
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
-use crate::output::write_atomic;
 use crate::plot::draw::{
     Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_REFERENCE, C_THEORY2,
 };
-use crate::run;
 use crate::theory;
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use plotters::style::RGBColor;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -62,16 +61,6 @@ struct Sys {
     dense: Vec<Vec<f64>>,
 }
 
-/// Lags `1..=max` spaced evenly in `log k` (for smooth theory lines).
-fn dense_lags(max: usize) -> Vec<usize> {
-    let mut v: Vec<usize> = (0..=200)
-        .map(|j| 10f64.powf(j as f64 / 40.0).round() as usize)
-        .filter(|&k| k <= max)
-        .collect();
-    v.dedup();
-    v
-}
-
 fn run_one(
     s: Shipped,
     quick: bool,
@@ -79,22 +68,11 @@ fn run_one(
     label: &'static str,
     color: RGBColor,
 ) -> anyhow::Result<Sys> {
-    let (cfg, sys) = s.load()?;
-    let mut opt = s.options(&cfg, quick);
-    opt.lags = cfg.measure.lags.clone();
-    anyhow::ensure!(!opt.lags.is_empty(), "{}: no [measure] lags", s.file);
-    let res = run::run(&sys, &opt).with_context(|| format!("running {}", s.file))?;
-    println!(
-        "  {}: {} steps x {} replicas, {} samples, {:.1} s",
-        s.file,
-        opt.steps,
-        opt.replicas.end - opt.replicas.start,
-        res.density.count(),
-        res.wall_seconds
-    );
-    let th = theory::exact(&sys, &opt.lags).map_err(|e| anyhow!("theory for {key}: {e}"))?;
+    let ran = lagged::run_lagged(s, quick)?;
+    let (sys, opt) = (&ran.sys, &ran.opt);
+    let th = theory::exact(sys, &opt.lags).map_err(|e| anyhow!("theory for {key}: {e}"))?;
     let max = opt.lags.iter().copied().max().unwrap_or(1);
-    let dense = theory::exact(&sys, &dense_lags(max))
+    let dense = theory::exact(sys, &dense_lags(max))
         .map_err(|e| anyhow!("theory for {key}: {e}"))?
         .lags
         .into_iter()
@@ -106,31 +84,8 @@ fn run_one(
         color,
         lag_theory: th.lags.into_iter().map(|(_, d, _)| d).collect(),
         dense,
-        ran: Ran {
-            shipped: s,
-            cfg,
-            sys,
-            opt,
-            res,
-        },
+        ran,
     })
-}
-
-/// A measured entry with its theory, normalised.
-#[derive(Debug, Clone, Copy)]
-struct Point {
-    lag: usize,
-    i: usize,
-    j: usize,
-    value: f64,
-    err: f64,
-    theory: f64,
-}
-
-impl Point {
-    fn z(&self) -> f64 {
-        (self.value - self.theory) / self.err
-    }
 }
 
 impl Sys {
@@ -189,17 +144,6 @@ impl Sys {
     }
 }
 
-fn measured(label: String, x: Vec<f64>, pts: &[Point], color: RGBColor) -> Series {
-    Series::new(
-        label,
-        x,
-        pts.iter().map(|p| p.value).collect(),
-        Style::Points,
-        color,
-    )
-    .with_err(pts.iter().map(|p| p.err).collect())
-}
-
 fn line(label: Option<String>, x: Vec<f64>, y: Vec<f64>, style: Style, color: RGBColor) -> Series {
     let mut s = Series::new("", x, y, style, color);
     s.label = label;
@@ -251,7 +195,7 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
                 Style::Line,
                 s.color,
             ));
-            series.push(measured(s.label.into(), xcells.clone(), &pts, s.color));
+            series.push(measured(s.label, xcells.clone(), &pts, s.color));
             all.push((si, format!("diagonal_k{k}"), pts));
         }
         panels.push(Panel::Xy(XyPanel {
@@ -284,7 +228,7 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
                 Style::Line,
                 s.color,
             ));
-            series.push(measured(s.label.into(), xlags.clone(), &pts, s.color));
+            series.push(measured(s.label, xlags.clone(), &pts, s.color));
             all.push((si, format!("autocorrelation_cell{c}"), pts));
         }
         let region = if systems[1]
@@ -372,24 +316,8 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
     );
     fig.panel_size = (640, 500);
 
-    let mut csv = String::from("system,panel,lag,i,j,measured,error,theory,z\n");
-    for (si, key, pts) in &all {
-        for p in pts {
-            writeln!(
-                csv,
-                "{},{key},{},{},{},{},{},{},{}",
-                systems[*si].key,
-                p.lag,
-                p.i,
-                p.j,
-                p.value,
-                p.err,
-                p.theory,
-                p.z()
-            )
-            .expect("write to string");
-        }
-    }
+    let keys: Vec<&str> = systems.iter().map(|s| s.key).collect();
+    let csv = lagged::points_csv(&keys, &all);
     let dense_ks = dense_lags(lags.iter().copied().max().unwrap_or(1));
     let mut tcsv = String::from("system,lag");
     let entries = [(5, 5), (10, 10), (15, 15), (15, 5), (pi, pj), (pj, pi)];
@@ -417,18 +345,11 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
         "systems": {},
     });
     for (si, s) in systems.iter().enumerate() {
-        let mine: Vec<&Point> = all
-            .iter()
-            .filter(|(x, _, _)| *x == si)
-            .flat_map(|(_, _, p)| p)
-            .collect();
-        let zs: Vec<f64> = mine
-            .iter()
-            .map(|p| p.z())
-            .filter(|z| z.is_finite())
-            .collect();
-        let max_z = zs.iter().fold(0.0f64, |a, z| a.max(z.abs()));
-        let chi2 = zs.iter().map(|z| z * z).sum::<f64>() / zs.len().max(1) as f64;
+        let fit = lagged::agreement(
+            all.iter()
+                .filter(|(x, _, _)| *x == si)
+                .flat_map(|(_, _, p)| p),
+        );
         let key_entries: Vec<serde_json::Value> = [
             (1000, 5, 5),
             (1000, 10, 10),
@@ -441,30 +362,18 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
             (1, pj, pi),
         ]
         .iter()
-        .map(|&(k, i, j)| {
-            s.point(k, i, j).map(|p| {
-                json!({ "lag": k, "i": i, "j": j, "measured": p.value, "error": p.err,
-                        "theory": p.theory, "z": p.z() })
-            })
-        })
+        .map(|&(k, i, j)| s.point(k, i, j).map(|p| lagged::entry_json(&p)))
         .collect::<anyhow::Result<_>>()?;
         summary["systems"][s.key] = json!({
             "run": s.ran.json(),
-            "entries_compared": zs.len(),
-            "max_abs_z": max_z,
-            "chi2_per_entry": chi2,
+            "entries_compared": fit["entries_compared"],
+            "max_abs_z": fit["max_abs_z"],
+            "chi2_per_entry": fit["chi2_per_entry"],
             "key_entries": key_entries,
         });
     }
 
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    write_atomic(&out.join("dynamics.csv"), csv.as_bytes())?;
-    write_atomic(&out.join("dynamics_theory.csv"), tcsv.as_bytes())?;
-    fig.save(out, "dynamics")?;
-    write_atomic(
-        &out.join("dynamics_summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )?;
+    lagged::save(out, "dynamics", &csv, &tcsv, &fig, &summary)?;
     for s in &systems {
         let v = &summary["systems"][s.key];
         let f = |k: usize, i: usize, j: usize| -> String {

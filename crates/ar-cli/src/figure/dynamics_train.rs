@@ -17,18 +17,15 @@
 //! lines on a dense set of lags) and `dynamics_train_summary.json` (max |z| per system and
 //! key numbers).
 //!
-//! Theory: for the hybrids [`crate::theory::exact`] fills the velocity lags; for the pure
-//! particle trains it gives the continuous linear-noise theory, so the discrete-time theory of
-//! the driver's own step ([`ar_theory::train::discrete_hybrid`], which handles every layout)
-//! is propagated here.
+//! Theory: [`crate::theory::exact`] fills the velocity lags from the discrete-time step map
+//! of the driver's own step ([`ar_theory::train::discrete_hybrid`], every layout).
 
+use super::lagged::{self, dense_lags, measured, Point};
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
-use crate::output::write_atomic;
 use crate::plot::draw::{
     Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY2,
 };
-use crate::run;
 use crate::theory;
 use anyhow::{anyhow, Context};
 use plotters::style::RGBColor;
@@ -53,57 +50,18 @@ pub const ROW: usize = 6;
 /// Trains (1-based) whose autocorrelation is drawn against the lag.
 pub const AUTO_TRAINS: [usize; 2] = [6, 15];
 
-/// Lags `1..=max`, about 40 per decade (for smooth theory lines).
-fn dense_lags(max: usize) -> Vec<usize> {
-    let mut v: Vec<usize> = (0..=200)
-        .map(|q| 10f64.powf(q as f64 / 40.0).round() as usize)
-        .filter(|&k| k <= max)
-        .collect();
-    v.dedup();
-    v
-}
-
-/// Row-major `M x M` velocity lag matrices `<dv(t + k) dv(t)^T>` of `sys` at `lags`.
+/// Row-major `M x M` velocity lag matrices `<dv(t + k) dv(t)^T>` of `sys` at `lags`
+/// (`theory::exact` builds them from the discrete-time step map for every train layout).
 fn velocity_lags(sys: &System, lags: &[usize]) -> anyhow::Result<Vec<Vec<f64>>> {
     let th = theory::exact(sys, lags).map_err(|e| anyhow!("theory: {e}"))?;
-    if th.lags.len() == lags.len() {
-        return th
-            .lags
-            .into_iter()
-            .map(|(k, _, v)| v.ok_or_else(|| anyhow!("no velocity theory at lag {k}")))
-            .collect();
-    }
-    // Pure particle trains: `exact` answers with the continuous linear-noise theory (no step
-    // map); the discrete-time theory of the driver's step covers this layout too.
-    let System::Train(t) = sys else {
-        anyhow::bail!("the train dynamics figure needs a train system")
-    };
-    let th = ar_theory::train::discrete_hybrid(t).map_err(|e| anyhow!("theory: {e}"))?;
-    let step = th.step.as_ref().ok_or_else(|| anyhow!("no step map"))?;
-    let m = th.mean_n.len();
-    let n = 2 * m;
-    let a = faer::Mat::from_fn(n, n, |i, j| step.a[(i, j)]);
-    // dv_i = (dp_i - vbar_i dn_i) / nbar_i.
-    let jac = faer::Mat::from_fn(m, n, |i, j| match j {
-        _ if j == i => -th.mean_v[i] / th.mean_n[i],
-        _ if j == m + i => 1.0 / th.mean_n[i],
-        _ => 0.0,
-    });
-    let mut x = th.cov_state.clone();
-    let mut done = 0;
-    let mut sorted: Vec<usize> = lags.to_vec();
-    sorted.sort_unstable();
-    sorted.dedup();
-    let mut by_lag = std::collections::HashMap::new();
-    for k in sorted {
-        for _ in done..k {
-            x = &a * &x;
-        }
-        done = k;
-        let v = &jac * &x * jac.transpose();
-        by_lag.insert(k, (0..m * m).map(|r| v[(r / m, r % m)]).collect::<Vec<_>>());
-    }
-    Ok(lags.iter().map(|k| by_lag[k].clone()).collect())
+    anyhow::ensure!(
+        th.lags.len() == lags.len(),
+        "no two-time theory for this layout"
+    );
+    th.lags
+        .into_iter()
+        .map(|(k, _, v)| v.ok_or_else(|| anyhow!("no velocity theory at lag {k}")))
+        .collect()
 }
 
 /// One system: its run and its velocity theory at the measured and the dense lags.
@@ -116,23 +74,6 @@ struct Sys {
     dense: Vec<Vec<f64>>,
 }
 
-/// A measured entry `<dv_i(t + lag) dv_j(t)>` with its theory.
-#[derive(Debug, Clone, Copy)]
-struct Point {
-    lag: usize,
-    i: usize,
-    j: usize,
-    value: f64,
-    err: f64,
-    theory: f64,
-}
-
-impl Point {
-    fn z(&self) -> f64 {
-        (self.value - self.theory) / self.err
-    }
-}
-
 fn run_one(
     s: Shipped,
     quick: bool,
@@ -140,36 +81,23 @@ fn run_one(
     label: &'static str,
     color: RGBColor,
 ) -> anyhow::Result<Sys> {
-    let (cfg, sys) = s.load()?;
-    anyhow::ensure!(matches!(sys, System::Train(_)), "{}: not a train", s.file);
-    let mut opt = s.options(&cfg, quick);
-    opt.lags = cfg.measure.lags.clone();
-    anyhow::ensure!(!opt.lags.is_empty(), "{}: no [measure] lags", s.file);
-    let res = run::run(&sys, &opt).with_context(|| format!("running {}", s.file))?;
-    println!(
-        "  {}: {} steps x {} replicas, {} samples, {:.1} s",
-        s.file,
-        opt.steps,
-        opt.replicas.end - opt.replicas.start,
-        res.density.count(),
-        res.wall_seconds
+    let ran = lagged::run_lagged(s, quick)?;
+    anyhow::ensure!(
+        matches!(ran.sys, System::Train(_)),
+        "{}: not a train",
+        s.file
     );
-    let lag_theory = velocity_lags(&sys, &opt.lags).with_context(|| key)?;
+    let (sys, opt) = (&ran.sys, &ran.opt);
+    let lag_theory = velocity_lags(sys, &opt.lags).with_context(|| key)?;
     let max = opt.lags.iter().copied().max().unwrap_or(1);
-    let dense = velocity_lags(&sys, &dense_lags(max)).with_context(|| key)?;
+    let dense = velocity_lags(sys, &dense_lags(max)).with_context(|| key)?;
     Ok(Sys {
         key,
         label,
         color,
         lag_theory,
         dense,
-        ran: Ran {
-            shipped: s,
-            cfg,
-            sys,
-            opt,
-            res,
-        },
+        ran,
     })
 }
 
@@ -225,17 +153,6 @@ fn theory_series(first: bool, x: Vec<f64>, y: Vec<f64>, color: RGBColor) -> Seri
     s
 }
 
-fn measured(s: &Sys, x: Vec<f64>, pts: &[Point]) -> Series {
-    Series::new(
-        s.label,
-        x,
-        pts.iter().map(|p| p.value).collect(),
-        Style::Points,
-        s.color,
-    )
-    .with_err(pts.iter().map(|p| p.err).collect())
-}
-
 /// Run the train dynamics figure and write its files into `out` (see [`super::figure`]).
 ///
 /// # Errors
@@ -277,7 +194,7 @@ pub fn dynamics_train(out: &Path, quick: bool) -> anyhow::Result<()> {
                 pts.iter().map(|p| p.theory).collect(),
                 s.color,
             ));
-            series.push(measured(s, xtrains.clone(), &pts));
+            series.push(measured(s.label, xtrains.clone(), &pts, s.color));
             all.push((si, format!("row{ROW}_k{k}"), pts));
         }
         panels.push(Panel::Xy(XyPanel {
@@ -304,7 +221,7 @@ pub fn dynamics_train(out: &Path, quick: bool) -> anyhow::Result<()> {
                 .collect::<anyhow::Result<Vec<_>>>()?;
             let (lx, ly) = s.dense_line(c, c);
             series.push(theory_series(si == 0, lx, ly, s.color));
-            series.push(measured(s, xlags.clone(), &pts));
+            series.push(measured(s.label, xlags.clone(), &pts, s.color));
             all.push((si, format!("autocorrelation_train{c}"), pts));
         }
         let region = if systems[1]
@@ -340,24 +257,8 @@ pub fn dynamics_train(out: &Path, quick: bool) -> anyhow::Result<()> {
     );
     fig.panel_size = (640, 500);
 
-    let mut csv = String::from("system,panel,lag,i,j,measured,error,theory,z\n");
-    for (si, key, pts) in &all {
-        for p in pts {
-            writeln!(
-                csv,
-                "{},{key},{},{},{},{},{},{},{}",
-                systems[*si].key,
-                p.lag,
-                p.i,
-                p.j,
-                p.value,
-                p.err,
-                p.theory,
-                p.z()
-            )
-            .expect("write to string");
-        }
-    }
+    let keys: Vec<&str> = systems.iter().map(|s| s.key).collect();
+    let csv = lagged::points_csv(&keys, &all);
     let dense_ks = dense_lags(lags.iter().copied().max().unwrap_or(1));
     let entries = [(6, 6), (15, 15), (10, 6), (15, 6), (20, 6)];
     let mut tcsv = String::from("system,lag");
@@ -389,41 +290,25 @@ pub fn dynamics_train(out: &Path, quick: bool) -> anyhow::Result<()> {
         "systems": {},
     });
     for (si, s) in systems.iter().enumerate() {
-        let zs: Vec<f64> = all
-            .iter()
-            .filter(|(x, _, _)| *x == si)
-            .flat_map(|(_, _, p)| p)
-            .map(Point::z)
-            .filter(|z| z.is_finite())
-            .collect();
-        let max_z = zs.iter().fold(0.0f64, |a, z| a.max(z.abs()));
-        let chi2 = zs.iter().map(|z| z * z).sum::<f64>() / zs.len().max(1) as f64;
+        let fit = lagged::agreement(
+            all.iter()
+                .filter(|(x, _, _)| *x == si)
+                .flat_map(|(_, _, p)| p),
+        );
         let key_entries: Vec<serde_json::Value> = key_lags
             .iter()
-            .map(|&(k, i, j)| {
-                s.point(k, i, j).map(|p| {
-                    json!({ "lag": k, "i": i, "j": j, "measured": p.value, "error": p.err,
-                            "theory": p.theory, "z": p.z() })
-                })
-            })
+            .map(|&(k, i, j)| s.point(k, i, j).map(|p| lagged::entry_json(&p)))
             .collect::<anyhow::Result<_>>()?;
         summary["systems"][s.key] = json!({
             "run": s.ran.json(),
-            "entries_compared": zs.len(),
-            "max_abs_z": max_z,
-            "chi2_per_entry": chi2,
+            "entries_compared": fit["entries_compared"],
+            "max_abs_z": fit["max_abs_z"],
+            "chi2_per_entry": fit["chi2_per_entry"],
             "key_entries": key_entries,
         });
     }
 
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    write_atomic(&out.join("dynamics_train.csv"), csv.as_bytes())?;
-    write_atomic(&out.join("dynamics_train_theory.csv"), tcsv.as_bytes())?;
-    fig.save(out, "dynamics_train")?;
-    write_atomic(
-        &out.join("dynamics_train_summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )?;
+    lagged::save(out, "dynamics_train", &csv, &tcsv, &fig, &summary)?;
     for s in &systems {
         let v = &summary["systems"][s.key];
         let f = |k: usize, i: usize, j: usize| -> String {

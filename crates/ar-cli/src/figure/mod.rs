@@ -18,6 +18,7 @@
 pub mod dynamics;
 pub mod dynamics_train;
 pub mod fig3;
+mod lagged;
 pub mod train;
 
 use crate::config::{self, Config, ConfigError, System};
