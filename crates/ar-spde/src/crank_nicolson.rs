@@ -25,8 +25,12 @@
 use crate::noise::{face_noise, FaceMask};
 use crate::params::Coeffs;
 use crate::tridiagonal::Factor;
+use ar_core::normal::fill_standard_normal;
 use ar_core::Edge;
 use rand::Rng;
+
+/// Faces per chunk of bulk-drawn normals in the forward pass.
+const CHUNK: usize = 128;
 
 /// The Crank–Nicolson solver of one block: the factors of the four end-face-kind
 /// combinations, built once, and the scratch of the two sweeps, so a step allocates
@@ -101,22 +105,37 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
     };
 
     // Forward: face i + 1, right-hand side of cell i, elimination of cell i.
+    // When every face is noisy the interior faces' normals are drawn per chunk first (face
+    // order, so the same draws and bits): the sampler then runs in its own tight loop
+    // instead of inside the elimination's dependent chain.
     let mut g_left = g_left0;
     let mut y_prev = 0.0;
     let mut a = first_old;
-    for i in 1..n {
-        let b = rho[i];
-        let mut gf = hd * (a - b);
-        if mask.noisy(i) {
-            gf += face_noise(amp, a, b, rng);
+    let mut xi = [0.0f64; CHUNK];
+    let mut s = 1;
+    while s < n {
+        let len = CHUNK.min(n - s);
+        if M::ALL {
+            fill_standard_normal(rng, &mut xi[..len]);
         }
-        let r = a + (g_left - gf) * inv_dx;
-        rho[i - 1] = r;
-        let p = pivots[i - 1];
-        y_prev = r * p.inv + p.h_inv * y_prev;
-        y[i - 1] = y_prev;
-        g_left = gf;
-        a = b;
+        for (t, &z) in xi[..len].iter().enumerate() {
+            let i = s + t;
+            let b = rho[i];
+            let mut gf = hd * (a - b);
+            if M::ALL {
+                gf += amp * (a + b).max(0.0).sqrt() * z;
+            } else if mask.noisy(i) {
+                gf += face_noise(amp, a, b, rng);
+            }
+            let r = a + (g_left - gf) * inv_dx;
+            rho[i - 1] = r;
+            let p = pivots[i - 1];
+            y_prev = r * p.inv + p.h_inv * y_prev;
+            y[i - 1] = y_prev;
+            g_left = gf;
+            a = b;
+        }
+        s += len;
     }
     let g_right = match right {
         Edge::Density(g) => {
