@@ -114,6 +114,18 @@ fn hybrid_steps(c: &mut Criterion) {
             ),
         ),
     ];
+    // Half-stochastic (Figure 3b's stand-in): noise only on the faces next to the particles.
+    let mut half = system(
+        ParticleKind::LatticeWalkers,
+        ContinuumKind::Stochastic,
+        Scheme::Explicit,
+        Coupling::ParticlesFirst,
+        1,
+    );
+    half.layout.noisy_faces = Some(11);
+    let cases = cases
+        .into_iter()
+        .chain([("lattice_half_stochastic_explicit", half)]);
     for (name, sys) in cases {
         let mut run = DiffusionRun::new(&sys, 1, 0).unwrap();
         let mut rngs = Streams::new(1, 0);
