@@ -34,12 +34,22 @@ pub struct GaussianWalkers {
     inv_dx: f64,
     positions: Vec<f64>,
     counts: Vec<u64>,
+    /// Scratch histograms of the step (see [`LANES`]), zero between steps; not state.
+    #[serde(skip)]
+    bins: Vec<[u64; LANES]>,
     left: FillSampler,
     right: FillSampler,
 }
 
 /// Block walkers moved per chunk: their normals are drawn first in one tight loop.
 const CHUNK: usize = 256;
+
+/// Copies of the histogram the step counts into, block walker `j` into copy `j % LANES`.
+/// Storage order stays nearly sorted by position (a walker moves a fraction of a cell per
+/// step), so consecutive walkers mostly share a cell, and a single histogram would chain
+/// each increment on the one before (a store-to-load round trip of ~5 cycles per walker).
+const LANES: usize = 4;
+const _: () = assert!(LANES == 4, "move_chunk unrolls by four");
 
 impl GaussianWalkers {
     /// A block whose cell `i` holds `fill.sample(initial_density[i] * dx)` walkers at
@@ -103,6 +113,7 @@ impl GaussianWalkers {
             inv_dx: 1.0 / params.dx,
             positions,
             counts: vec![0; params.cells],
+            bins: Vec::new(),
             left: FillSampler::new(params.left_fill),
             right: FillSampler::new(params.right_fill),
         };
@@ -179,9 +190,14 @@ impl GaussianWalkers {
         F: FnMut(&mut R, &mut [f64], &mut N),
     {
         let (sigma, length, inv_dx, dx) = (self.sigma, self.length, self.inv_dx, self.params.dx);
-        let last = self.counts.len() - 1;
-        let counts = &mut self.counts[..];
-        counts.iter_mut().for_each(|c| *c = 0);
+        let cells = self.counts.len();
+        // Row `cells` catches the x * (1/dx) that round up to `cells` (folded into the last
+        // cell below). Sized here, not in the constructor alone, because a restored block
+        // starts without it: one allocation on its first step.
+        if self.bins.len() != cells + 1 {
+            self.bins = vec![[0; LANES]; cells + 1];
+        }
+        let bins = &mut self.bins[..];
         let mut out = Crossings::default();
 
         // Block walkers, in chunks: draw the chunk's normals (storage order), then move,
@@ -200,7 +216,7 @@ impl GaussianWalkers {
                 start,
                 z,
                 (sigma, length, inv_dx),
-                counts,
+                bins,
                 kept,
             );
             kept = k;
@@ -225,14 +241,14 @@ impl GaussianWalkers {
                 let lo = if side == 0 {
                     -((k + 1) as f64)
                 } else {
-                    (last + 1 + k) as f64
+                    (cells + k) as f64
                 };
                 for _ in 0..sampler.sample(g * dx, rng) {
                     let u: f64 = rng.random();
                     let x = (lo + u) * dx + sigma * normal(rng);
                     if (0.0..length).contains(&x) {
                         self.positions.push(x);
-                        counts[((x * inv_dx) as usize).min(last)] += 1;
+                        bins[((x * inv_dx) as usize).min(cells)][0] += 1;
                         joined += 1;
                     }
                 }
@@ -243,42 +259,87 @@ impl GaussianWalkers {
                 out.right_in = joined;
             }
         }
+
+        // Merge the copies, leaving them zero for the next step.
+        for (c, b) in self.counts.iter_mut().zip(bins.iter_mut()) {
+            *c = b.iter().sum();
+            *b = [0; LANES];
+        }
+        let spill: u64 = bins[cells].iter().sum();
+        bins[cells] = [0; LANES];
+        self.counts[cells - 1] += spill;
         out
     }
 }
 
 /// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`,
-/// compacts the stayers to `kept..` and bins them into `counts`. Returns the new
-/// `kept` and the left and right leavers. Not inlined: its own register allocation keeps the
-/// loop free of spills.
+/// compacts the stayers to `kept..` and bins them into `bins` (walker `j` into copy
+/// `j % LANES`, cell `floor(x / dx)` up to row `cells`). Returns the new `kept` and the
+/// left and right leavers. Not inlined: its own register allocation keeps the loop free of
+/// spills.
 #[inline(never)]
 fn move_chunk(
     block: &mut [f64],
     start: usize,
     z: &[f64],
     (sigma, length, inv_dx): (f64, f64, f64),
-    counts: &mut [u64],
+    bins: &mut [[u64; LANES]],
     mut kept: usize,
 ) -> (usize, u64, u64) {
     let (mut left_out, mut right_out) = (0, 0);
-    let last = counts.len() - 1;
     let z = &z[..block.len() - start];
-    for (j, &zj) in (start..).zip(z) {
-        let x = block[j] + sigma * zj;
-        if x < 0.0 {
-            left_out += 1;
-        } else if x >= length {
-            right_out += 1;
-        } else {
-            // kept <= j: in bounds, and the old value at `kept` is already read.
-            block[kept] = x;
-            kept += 1;
-            // 0 <= x * inv_dx < 2^63: `as i64` is the exact floor, cheaper than `as usize`.
-            let c = ((x * inv_dx) as i64 as usize).min(last);
-            counts[c] += 1;
-        }
+    let mut j = start;
+    // A macro, not a closure: LLVM would not inline a closure called five times.
+    macro_rules! one {
+        ($zj:expr, $lane:expr) => {
+            let x = block[j] + sigma * $zj;
+            j += 1;
+            // One integer compare for 0 <= x < length: non-negative doubles order as their
+            // bits, negative ones (sign bit set) compare above every positive length.
+            if x.to_bits() < length.to_bits() {
+                // kept < j: in bounds, and the old value at `kept` is already read.
+                block[kept] = x;
+                kept += 1;
+                bins[cell_index(x, inv_dx)][$lane] += 1;
+            } else if x < 0.0 {
+                left_out += 1;
+            } else if x >= length {
+                right_out += 1;
+            } else {
+                // -0.0: inside the block, like +0.0.
+                block[kept] = x;
+                kept += 1;
+                bins[0][$lane] += 1;
+            }
+        };
+    }
+    // Unrolled by LANES: the copy index is then a constant, an addressing-mode offset.
+    let mut groups = z.chunks_exact(LANES);
+    for group in &mut groups {
+        one!(group[0], 0);
+        one!(group[1], 1);
+        one!(group[2], 2);
+        one!(group[3], 3);
+    }
+    for &zj in groups.remainder() {
+        one!(zj, 0);
     }
     (kept, left_out, right_out)
+}
+
+/// `floor(x / dx)` as `x * (1/dx)` truncated, for `0 <= x < length`.
+#[inline(always)]
+fn cell_index(x: f64, inv_dx: f64) -> usize {
+    let y = x * inv_dx;
+    debug_assert!((0.0..=(usize::MAX / 2) as f64).contains(&y));
+    // SAFETY: `to_int_unchecked` needs `y` finite and inside `i64`. `x` is in
+    // `[0, length)` (the caller checked it), `inv_dx = 1/dx` is finite and positive
+    // (`WalkerParams::validate` refuses a `dx` whose `lambda = D dt / dx^2` is not finite,
+    // so `dx > 1e-162`), and `y < length / dx * (1 + 4 eps) < 2 cells`, far inside `i64`
+    // since `cells + 1` histogram rows of 32 bytes are allocated. (A `y` that rounds up to
+    // `cells` lands in the spill row; the bounds check on `bins` stays.) This saves the
+    // saturation checks of `as i64`, six instructions per walker in the hottest loop.
+    unsafe { y.to_int_unchecked::<i64>() as usize }
 }
 
 impl ParticleMethod for GaussianWalkers {
