@@ -1,7 +1,7 @@
 //! Lattice walkers: integer cell counts, one multinomial draw per cell and step
 //! (docs/algorithms.md, "Lattice walkers").
 
-use crate::walkers::{BinomialTable, FillSampler};
+use crate::walkers::{heads, BinomialTable, FillSampler};
 use crate::{ParticleError, WalkerParams};
 use ar_core::{Crossings, Fill, ParticleMethod};
 use rand::Rng;
@@ -10,28 +10,32 @@ use serde::{Deserialize, Serialize};
 /// Walkers on the lattice of cell centres: in one step of `dt` every walker hops right with
 /// probability `lambda = D dt / dx^2`, left with probability `lambda`, or stays.
 ///
-/// Only the counts matter, so a step draws, for each cell `i`,
-/// `R_i ~ Bin(N_i, lambda)` and `L_i ~ Bin(N_i - R_i, lambda / (1 - lambda))` (together the
-/// multinomial `(lambda, lambda, 1 - 2 lambda)`), and injects from each reservoir cell
-/// `E ~ Poisson(lambda g dx)` (fill `poisson`) or `E ~ Bin(floor(g dx + U), lambda)` (fill
-/// `rounded`). Then `N_i' = N_i - R_i - L_i + R_{i-1} + L_{i+1}` with `R_{-1} = E_L`,
-/// `L_n = E_R`. The cost of a step is independent of the number of walkers per cell, and
-/// its mean is exactly the explicit finite-difference scheme: `E[N'] = (I + lambda Lap_D) N
-/// + b` (SPEC §2).
+/// Only the counts matter, so a step draws, for each cell `i`, the hops
+/// `H_i ~ Bin(N_i, 2 lambda)` and how many of them go right, `R_i ~ Bin(H_i, 1/2)` (one fair
+/// coin per hop: together the multinomial `(lambda, lambda, 1 - 2 lambda)`), `L_i = H_i - R_i`,
+/// and injects from each reservoir cell `E ~ Poisson(lambda g dx)` (fill `poisson`) or
+/// `E ~ Bin(floor(g dx + U), lambda)` (fill `rounded`, drawn as the right hops of that many
+/// walkers, as in a cell). Then
+/// `N_i' = N_i - R_i - L_i + R_{i-1} + L_{i+1}` with `R_{-1} = E_L`, `L_n = E_R`. The cost of a
+/// step is independent of the number of walkers per cell (one binomial, and up to 1024 hops
+/// one random bit per hop, beyond a second binomial), and its mean is exactly the explicit
+/// finite-difference scheme: `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
 ///
-/// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `R_i, L_i` for
+/// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `H_i, R_i` for
 /// `i = 0..n`; a draw whose count is `0` is skipped.
 ///
-/// Serializes its parameters, counts and hop probabilities; the cached samplers are rebuilt on restore and
-/// draw the same bits (see `FillSampler` and `BinomialTable`), so a restored block continues
-/// exactly as the original would have.
+/// Serializes its parameters, counts and the probabilities of its binomial tables; the
+/// cached samplers are rebuilt on restore and draw the same bits (see `FillSampler` and
+/// `BinomialTable`), so a restored block continues exactly as the original would have.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LatticeWalkers {
     params: WalkerParams,
     lambda: f64,
     counts: Vec<u64>,
-    hop_right: BinomialTable,
-    hop_left: BinomialTable,
+    /// `Bin(., 2 lambda)`: the hops out of a cell.
+    hops: BinomialTable,
+    /// `Bin(., 1/2)`: the right hops among many hops (see [`heads`]).
+    half: BinomialTable,
     left: FillSampler,
     right: FillSampler,
 }
@@ -94,9 +98,9 @@ impl LatticeWalkers {
             params,
             lambda,
             counts,
-            hop_right: BinomialTable::new(lambda),
-            // lambda <= 1/2 keeps this in [0, 1]; at lambda = 1/2 every non-right hop goes left.
-            hop_left: BinomialTable::new((lambda / (1.0 - lambda)).min(1.0)),
+            // lambda <= 1/2 keeps this in [0, 1] (at lambda = 1/2 every walker hops).
+            hops: BinomialTable::new((2.0 * lambda).min(1.0)),
+            half: BinomialTable::new(0.5),
             left: FillSampler::new(params.left_fill),
             right: FillSampler::new(params.right_fill),
         })
@@ -114,24 +118,30 @@ impl LatticeWalkers {
 
     /// Walkers injected from one reservoir cell of density `g`.
     #[inline]
-    fn inject<R: Rng + ?Sized>(
-        sampler: &mut FillSampler,
-        fill: Fill,
-        hop: &mut BinomialTable,
-        lambda: f64,
-        g: f64,
-        dx: f64,
-        rng: &mut R,
-    ) -> u64 {
+    fn inject<R: Rng + ?Sized>(&mut self, sampler: Side, g: f64, rng: &mut R) -> u64 {
+        let (lambda, dx) = (self.lambda, self.params.dx);
+        let (sampler, fill) = match sampler {
+            Side::Left => (&mut self.left, self.params.left_fill),
+            Side::Right => (&mut self.right, self.params.right_fill),
+        };
         match fill {
             // A Poisson(g dx) reservoir thinned by lambda is Poisson(lambda g dx).
             Fill::Poisson => sampler.poisson(lambda * g * dx, rng),
+            // The right hops of the reservoir cell's walkers: Bin(n, lambda).
             Fill::Rounded => {
                 let n = sampler.sample(g * dx, rng);
-                hop.sample(n, rng)
+                let h = self.hops.sample(n, rng);
+                heads(h, &mut self.half, rng)
             }
         }
     }
+}
+
+/// Which reservoir.
+#[derive(Clone, Copy)]
+enum Side {
+    Left,
+    Right,
 }
 
 impl ParticleMethod for LatticeWalkers {
@@ -150,25 +160,8 @@ impl ParticleMethod for LatticeWalkers {
     /// One step with reservoir densities `left`, `right` (negative or NaN densities inject
     /// nothing, as [`Fill::sample`]).
     fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
-        let (lambda, dx) = (self.lambda, self.params.dx);
-        let e_l = Self::inject(
-            &mut self.left,
-            self.params.left_fill,
-            &mut self.hop_right,
-            lambda,
-            left,
-            dx,
-            rng,
-        );
-        let e_r = Self::inject(
-            &mut self.right,
-            self.params.right_fill,
-            &mut self.hop_right,
-            lambda,
-            right,
-            dx,
-            rng,
-        );
+        let e_l = self.inject(Side::Left, left, rng);
+        let e_r = self.inject(Side::Right, right, rng);
         // One pass, in place: cell i-1 is final once L_i is known. `arrive` is R_{i-1},
         // `pending` is stay_{i-1} + R_{i-2}, waiting for L_i.
         let mut arrive = e_l;
@@ -176,8 +169,9 @@ impl ParticleMethod for LatticeWalkers {
         let mut left_out = 0;
         for i in 0..self.counts.len() {
             let n = self.counts[i];
-            let r = self.hop_right.sample(n, rng);
-            let l = self.hop_left.sample(n - r, rng);
+            let h = self.hops.sample(n, rng);
+            let r = heads(h, &mut self.half, rng);
+            let l = h - r;
             if i == 0 {
                 left_out = l;
             } else {

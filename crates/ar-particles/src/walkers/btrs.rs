@@ -98,7 +98,7 @@ impl BtrsSetup {
         let c = nf * p + 0.5;
         let alpha = (2.83 + 5.1 / b) * spq;
         let v_r = 0.92 - 4.2 / b;
-        let m = ((nf + 1.0) * p).floor();
+        let m = trunc_non_negative((nf + 1.0) * p);
         let h = (m + 0.5) * (((m + 1.0) / (nf - m + 1.0)).ln() - lpq) + fc(m) + fc(nf - m);
         Self {
             nf,
@@ -110,6 +110,16 @@ impl BtrsSetup {
             m,
             h,
         }
+    }
+}
+
+/// `floor(t)` for `t >= 0`, by truncation below 2^52 (every larger double is an integer).
+#[inline(always)]
+fn trunc_non_negative(t: f64) -> f64 {
+    if t < 4_503_599_627_370_496.0 {
+        t as i64 as f64
+    } else {
+        t
     }
 }
 
@@ -136,11 +146,14 @@ pub(crate) fn btrs_with<R: Rng + ?Sized>(s: &BtrsSetup, lpq: f64, rng: &mut R) -
         let u = rng.random::<f64>() - 0.5;
         let v: f64 = rng.random();
         let us = 0.5 - u.abs();
-        let k = ((2.0 * a / us + b) * u + c).floor();
-        // Also rejects the NaN/-inf of us = 0.
-        if !(k >= 0.0 && k <= nf) {
+        let t = (2.0 * a / us + b) * u + c;
+        // `0 <= floor(t) <= nf` is `0 <= t < nf + 1` for every `n` below 2^53 (every count a
+        // simulation can hold), and also rejects the NaN/-inf of us = 0. Then `floor(t)` is
+        // the truncation: a conversion, where `floor` is a library call on baseline x86-64.
+        if !(t >= 0.0 && t < nf + 1.0) {
             continue;
         }
+        let k = trunc_non_negative(t);
         if us >= 0.07 && v <= v_r {
             return k as u64;
         }

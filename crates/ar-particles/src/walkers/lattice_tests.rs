@@ -199,6 +199,103 @@ fn one_step_mean_is_the_explicit_scheme() {
     }
 }
 
+/// Chi-square goodness of fit of `observed` against `expected` (same order), adjacent
+/// entries pooled until each expected count reaches 20 (the leftover joins the last).
+/// Threshold: the Wilson–Hilferty upper quantile at a false-positive rate of 1e-6 (z = 4.75).
+fn assert_fits(observed: &[f64], expected: &[f64], what: &str) {
+    let mut bins: Vec<(f64, f64)> = Vec::new();
+    let (mut o, mut e) = (0.0, 0.0);
+    for (&oi, &ei) in observed.iter().zip(expected) {
+        (o, e) = (o + oi, e + ei);
+        if e >= 20.0 {
+            bins.push((o, e));
+            (o, e) = (0.0, 0.0);
+        }
+    }
+    let last = bins.last_mut().unwrap();
+    (last.0, last.1) = (last.0 + o, last.1 + e);
+    let chi2: f64 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
+    let df = (bins.len() - 1) as f64;
+    let t = 2.0 / (9.0 * df);
+    let limit = df * (1.0 - t + 4.75 * t.sqrt()).powi(3);
+    assert!(
+        chi2 < limit,
+        "{what}: chi2 = {chi2} over {df} dof, limit {limit}"
+    );
+}
+
+/// `ln Bin(k; n, p)` for `k = 0..=n` (ratio recursion from `k = 0`).
+fn ln_binomial_pmf(n: u64, p: f64) -> Vec<f64> {
+    let lpq = (p / (1.0 - p)).ln();
+    let mut l = vec![n as f64 * (1.0 - p).ln()];
+    for k in 1..=n {
+        let kf = k as f64;
+        l.push(l[k as usize - 1] + ((n as f64 - kf + 1.0) / kf).ln() + lpq);
+    }
+    l
+}
+
+/// The hops out of one cell, `(R, L)`, against the exact multinomial
+/// `(lambda, lambda, 1 - 2 lambda)`: jointly for small counts (every `(R, L)` pair; the hops
+/// by inversion and by BTRS, the right hops by coin bits), and by the marginals of `R` and `L` for a
+/// count whose hops exceed the coin-bit limit (both binomial draws by BTRS).
+#[test]
+fn hops_out_of_a_cell_are_multinomial() {
+    let draws = 200_000usize;
+    let mut rng = seed::stream(12, 0, seed::Component::Other(2));
+    // Joint: hops by inversion (n 2 lambda < 10) and by BTRS, right hops by coin bits.
+    for (n, lambda) in [(20u64, 0.2), (60, 0.1)] {
+        let w0 =
+            LatticeWalkers::from_counts(params(1, lambda, Fill::Poisson, Fill::Poisson), vec![n])
+                .unwrap();
+        let side = n as usize + 1;
+        let mut hist = vec![0.0; side * side];
+        for _ in 0..draws {
+            let mut w = w0.clone();
+            let c = w.step(0.0, 0.0, &mut rng);
+            hist[c.right_out as usize * side + c.left_out as usize] += 1.0;
+        }
+        // P(R = r, L = l) = n! / (r! l! (n-r-l)!) lambda^(r+l) (1 - 2 lambda)^(n-r-l).
+        let ln_fact: Vec<f64> = (0..=n)
+            .scan(0.0, |acc, k| {
+                if k > 0 {
+                    *acc += (k as f64).ln();
+                }
+                Some(*acc)
+            })
+            .collect();
+        let mut expected = vec![0.0; side * side];
+        for r in 0..side {
+            for l in 0..side - r {
+                let stay = side - 1 - r - l;
+                let lp = ln_fact[side - 1] - ln_fact[r] - ln_fact[l] - ln_fact[stay]
+                    + (r + l) as f64 * lambda.ln()
+                    + stay as f64 * (1.0 - 2.0 * lambda).ln();
+                expected[r * side + l] = lp.exp() * draws as f64;
+            }
+        }
+        assert_fits(&hist, &expected, &format!("joint (R, L), n = {n}"));
+    }
+
+    // Marginals, n = 4000, lambda = 0.3: about 2400 hops, beyond the coin-bit limit.
+    let (n, lambda, draws) = (4000u64, 0.3, 50_000usize);
+    let w0 = LatticeWalkers::from_counts(params(1, lambda, Fill::Poisson, Fill::Poisson), vec![n])
+        .unwrap();
+    let (mut right, mut left) = (vec![0.0; n as usize + 1], vec![0.0; n as usize + 1]);
+    for _ in 0..draws {
+        let mut w = w0.clone();
+        let c = w.step(0.0, 0.0, &mut rng);
+        right[c.right_out as usize] += 1.0;
+        left[c.left_out as usize] += 1.0;
+    }
+    let expected: Vec<f64> = ln_binomial_pmf(n, lambda)
+        .iter()
+        .map(|l| l.exp() * draws as f64)
+        .collect();
+    assert_fits(&right, &expected, "R, n = 4000");
+    assert_fits(&left, &expected, "L, n = 4000");
+}
+
 /// Value stability: these numbers are part of the reproducibility contract (they change
 /// only with the algorithm, its draw order, or the rand/rand_distr versions).
 #[test]
@@ -227,10 +324,10 @@ fn pinned_outputs_for_a_fixed_seed() {
     assert_eq!(crossings, PINNED_CROSSINGS);
 }
 
-const PINNED_COUNTS: &[u64] = &[25, 25, 49, 64, 56, 27];
+const PINNED_COUNTS: &[u64] = &[30, 24, 59, 61, 51, 21];
 const PINNED_CROSSINGS: Crossings = Crossings {
-    left_in: 31,
-    left_out: 16,
-    right_in: 7,
-    right_out: 9,
+    left_in: 28,
+    left_out: 11,
+    right_in: 3,
+    right_out: 7,
 };

@@ -6,7 +6,7 @@ mod params;
 mod sampler;
 
 pub use params::WalkerParams;
-pub(crate) use sampler::{BinomialTable, FillSampler};
+pub(crate) use sampler::{heads, BinomialTable, FillSampler};
 
 #[cfg(test)]
 mod gaussian_tests;

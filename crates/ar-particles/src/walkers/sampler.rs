@@ -81,11 +81,13 @@ impl From<FillSampler> for Fill {
 /// [`TABLE_MAX`] those samplers are built once and looked up (table and fresh sampler are
 /// the same value, so the draws are identical). Beyond, BTRS ([`btrs_with`], transformed
 /// rejection, about half the cost of rand_distr's BTPE), whose set-up (a square root, two
-/// divisions, and the logarithm and Stirling terms of the mode) depends on `(n, p)`: for
-/// `n <` [`SETUP_MAX`] it is built on the first draw with that `n` and kept (a pure function
-/// of `(n, p)`, so kept and fresh set-ups draw the same bits). In the lattice `n` is a cell's
-/// count, which changes every step but stays within a few standard deviations of its
-/// mean, so after the first steps nearly every draw finds its set-up built.
+/// divisions, and the logarithm and Stirling terms of the mode) depends on `(n, p)` and is
+/// kept once built, in [`SETUP_SLOTS`] slots direct-mapped by `n mod SETUP_SLOTS` (slot `n`
+/// below it), each tagged with its `n` (a set-up is a pure function of `(n, p)`, so kept and
+/// fresh set-ups draw the same bits). In the lattice `n` is a cell's count, which changes
+/// every step but stays within a few standard deviations of its mean (a window of a few
+/// thousand values even at 1e5 walkers per cell), so after the first steps nearly every
+/// draw finds its set-up built.
 ///
 /// Serializes as `p` alone and is rebuilt by [`BinomialTable::new`] on restore: everything
 /// else is a deterministic function of `p` (and `ln q/(1-q)` is `-inf` for `p` = 0 or 1,
@@ -99,14 +101,18 @@ pub(crate) struct BinomialTable {
     flipped: bool,
     /// `ln(q / (1 - q))`.
     lqq: f64,
+    /// The greatest `n` with `(n as f64) * q < 10.0` (inversion up to it, BTRS beyond): an
+    /// integer compare in the draw instead of a conversion and a multiply.
+    inversion_max: u64,
     table: Vec<Binomial>,
-    /// BTRS set-ups by `n`, built on demand (an entry whose `nf != n` is not built yet).
+    /// BTRS set-ups by `n mod SETUP_SLOTS`, built on demand (an entry whose `nf != n` is
+    /// another `n`'s or not built yet), grown up to the largest slot drawn.
     setups: Vec<BtrsSetup>,
 }
 
-/// `n` below which BTRS set-ups are kept (64 bytes each, allocated up to the largest `n`
+/// Slots for BTRS set-ups (64 bytes each: at most 512 KB, allocated up to the largest slot
 /// drawn).
-const SETUP_MAX: u64 = 1 << 13;
+const SETUP_SLOTS: u64 = 1 << 13;
 
 /// Most table entries kept (40 bytes each).
 const TABLE_MAX: usize = 512;
@@ -131,6 +137,7 @@ impl BinomialTable {
             q,
             flipped: p > 0.5,
             lqq: (q / (1.0 - q)).ln(),
+            inversion_max: inversion_max(q),
             table,
             setups: Vec::new(),
         }
@@ -146,27 +153,67 @@ impl BinomialTable {
             return b.sample(rng);
         }
         // Also p = 0 or 1 (q = 0): a constant.
-        if (n as f64) * self.q < 10.0 {
+        if n <= self.inversion_max {
             return binomial(n, self.p).sample(rng);
         }
-        let k = if n < SETUP_MAX {
-            let i = n as usize;
-            if self.setups.len() <= i {
-                self.setups.resize(i + 1, BtrsSetup::EMPTY);
-            }
-            if !self.setups[i].is_for(n) {
-                self.setups[i] = BtrsSetup::new(n, self.q, self.lqq);
-            }
-            btrs_with(&self.setups[i], self.lqq, rng)
-        } else {
-            btrs_with(&BtrsSetup::new(n, self.q, self.lqq), self.lqq, rng)
-        };
+        let i = (n % SETUP_SLOTS) as usize;
+        if self.setups.len() <= i {
+            self.setups.resize(i + 1, BtrsSetup::EMPTY);
+        }
+        let setup = &mut self.setups[i];
+        if !setup.is_for(n) {
+            *setup = BtrsSetup::new(n, self.q, self.lqq);
+        }
+        let k = btrs_with(setup, self.lqq, rng);
         if self.flipped {
             n - k
         } else {
             k
         }
     }
+}
+
+/// The greatest `n` with `(n as f64) * q < 10.0`, by bisection (the product is monotone in
+/// `n`; `n = 0` always qualifies): `u64::MAX` when every `n` does (`q = 0`).
+fn inversion_max(q: f64) -> u64 {
+    let small = |n: u64| (n as f64) * q < 10.0;
+    if small(u64::MAX) {
+        return u64::MAX;
+    }
+    let (mut lo, mut hi) = (0u64, u64::MAX);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if small(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Coins below which [`heads`] counts random bits; above, a BTRS draw (about as dear as 16
+/// words) is cheaper.
+const COIN_BITS_MAX: u64 = 1024;
+
+/// `Bin(h, 1/2)`, the heads among `h` fair coins: for `h <=` [`COIN_BITS_MAX`] one random bit
+/// per coin (the popcount of `h` bits, high bits first in the last word), exact by
+/// construction; beyond, a draw from `half` (a table of `p = 1/2`). No draw for `h = 0`.
+#[inline]
+pub(crate) fn heads<R: Rng + ?Sized>(h: u64, half: &mut BinomialTable, rng: &mut R) -> u64 {
+    if h > COIN_BITS_MAX {
+        return half.sample(h, rng);
+    }
+    let mut coins = h;
+    let mut heads = 0;
+    while coins >= 64 {
+        heads += u64::from(rng.next_u64().count_ones());
+        coins -= 64;
+    }
+    if coins > 0 {
+        heads += u64::from((rng.next_u64() >> (64 - coins)).count_ones());
+    }
+    heads
 }
 
 impl TryFrom<f64> for BinomialTable {
@@ -196,6 +243,7 @@ mod tests {
     use super::*;
     use crate::walkers::btrs::btrs;
     use ar_core::seed;
+    use rand::RngCore;
 
     #[test]
     fn fill_sampler_draws_the_bits_of_fill_sample() {
@@ -242,8 +290,68 @@ mod tests {
         );
     }
 
+    /// `heads` has the `Bin(h, 1/2)` distribution on both sides of the coin-bit limit (chi-
+    /// square against the exact pmf, expected counts >= 20 per pooled cell, false-positive
+    /// rate 1e-6 per case by the Wilson–Hilferty quantile), and draws one word per 64 coins.
+    #[test]
+    fn heads_are_fair_binomial() {
+        let mut half = BinomialTable::new(0.5);
+        let mut rng = seed::stream(10, 0, seed::Component::Other(2));
+        for h in [1u64, 5, 63, 64, 65, 200, 1024, 1025, 3000] {
+            let draws = 100_000usize;
+            let mut hist = vec![0.0f64; h as usize + 1];
+            for _ in 0..draws {
+                hist[heads(h, &mut half, &mut rng) as usize] += 1.0;
+            }
+            // ln C(h, k) 2^-h, by ratios from k = 0.
+            let mut lp = -(h as f64) * std::f64::consts::LN_2;
+            let (mut o, mut e) = (0.0, 0.0);
+            let mut bins: Vec<(f64, f64)> = Vec::new();
+            for k in 0..=h {
+                if k > 0 {
+                    lp += ((h - k + 1) as f64 / k as f64).ln();
+                }
+                (o, e) = (o + hist[k as usize], e + lp.exp() * draws as f64);
+                if e >= 20.0 {
+                    bins.push((o, e));
+                    (o, e) = (0.0, 0.0);
+                }
+            }
+            let last = bins.last_mut().unwrap();
+            (last.0, last.1) = (last.0 + o, last.1 + e);
+            let chi2: f64 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
+            let df = (bins.len() - 1) as f64;
+            let t = 2.0 / (9.0 * df);
+            let limit = df * (1.0 - t + 4.75 * t.sqrt()).powi(3);
+            assert!(
+                chi2 < limit,
+                "h = {h}: chi2 = {chi2} over {df} dof, limit {limit}"
+            );
+        }
+        // Stream use: ceil(h / 64) words up to the limit.
+        let mut a = seed::stream(11, 0, seed::Component::Other(2));
+        let mut b = a.clone();
+        heads(129, &mut half, &mut a);
+        for _ in 0..3 {
+            b.next_u64();
+        }
+        assert_eq!(a.next_u64(), b.next_u64());
+    }
+
+    /// The integer switch from inversion to BTRS is the float rule `n q < 10` exactly.
+    #[test]
+    fn inversion_max_is_the_float_threshold() {
+        for q in [0.5, 0.3, 0.05, 0.025, 1.0 / 3.0, 1e-3, 7e-9, 1e-17] {
+            let m = inversion_max(q);
+            assert!((m as f64) * q < 10.0, "q = {q}");
+            assert!(((m + 1) as f64) * q >= 10.0, "q = {q}");
+        }
+        assert_eq!(inversion_max(0.0), u64::MAX);
+        assert_eq!(inversion_max(1e-300), u64::MAX);
+    }
+
     /// The kept BTRS set-ups are pure functions of `(n, p)`: drawing through the table with
-    /// `n` repeating, growing, shrinking and beyond [`SETUP_MAX`] gives the bits of a fresh
+    /// `n` repeating, growing, shrinking, beyond [`SETUP_SLOTS`] and sharing a slot gives the bits of a fresh
     /// [`btrs`] per draw (whose distribution `btrs_has_the_binomial_distribution` tests).
     #[test]
     fn kept_btrs_setups_draw_the_bits_of_fresh_ones() {
@@ -254,7 +362,27 @@ mod tests {
             let mut a = seed::stream(9, 0, seed::Component::Other(2));
             let mut b = a.clone();
             for &n in &[
-                1000u64, 1000, 1003, 998, 1000, 5000, 8191, 8192, 20_000, 1003, 998, 700, 1000,
+                1000u64,
+                1000,
+                1003,
+                998,
+                1000,
+                5000,
+                8191,
+                8192,
+                20_000,
+                1003,
+                998,
+                700,
+                1000,
+                8192,
+                20_000,
+                100_000,
+                100_000 + 4096,
+                100_000,
+                20_000,
+                12_288,
+                8192,
             ] {
                 let k = btrs(n, q, lqq, &mut b);
                 let fresh = if p > 0.5 { n - k } else { k };
