@@ -272,8 +272,8 @@ impl GaussianWalkers {
     }
 }
 
-/// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`,
-/// compacts the stayers to `kept..` and bins them into `bins` (walker `j` into copy
+/// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`
+/// (overwriting `z` with the new positions), compacts the stayers to `kept..` and bins them into `bins` (walker `j` into copy
 /// `j % LANES`, cell `floor(x / dx)` up to row `cells`). Returns the new `kept` and the
 /// left and right leavers. Not inlined: its own register allocation keeps the loop free of
 /// spills.
@@ -281,23 +281,26 @@ impl GaussianWalkers {
 fn move_chunk(
     block: &mut [f64],
     start: usize,
-    z: &[f64],
+    z: &mut [f64],
     (sigma, length, inv_dx): (f64, f64, f64),
     bins: &mut [[u64; LANES]],
     mut kept: usize,
 ) -> (usize, u64, u64) {
     let (mut left_out, mut right_out) = (0, 0);
-    let z = &z[..block.len() - start];
-    let mut j = start;
+    // First the new positions, in place of the normals: a loop over two slices that the
+    // compiler vectorises, and the loop below then reads one slice without bounds checks.
+    let z = &mut z[..block.len() - start];
+    for (v, &x) in z.iter_mut().zip(&block[start..]) {
+        *v = x + sigma * *v;
+    }
     // A macro, not a closure: LLVM would not inline a closure called five times.
     macro_rules! one {
-        ($zj:expr, $lane:expr) => {
-            let x = block[j] + sigma * $zj;
-            j += 1;
+        ($x:expr, $lane:expr) => {
+            let x: f64 = $x;
             // One integer compare for 0 <= x < length: non-negative doubles order as their
             // bits, negative ones (sign bit set) compare above every positive length.
             if x.to_bits() < length.to_bits() {
-                // kept < j: in bounds, and the old value at `kept` is already read.
+                // kept <= j (this walker's index): in bounds, and block[kept] is already read.
                 block[kept] = x;
                 kept += 1;
                 bins[cell_index(x, inv_dx)][$lane] += 1;
@@ -321,8 +324,8 @@ fn move_chunk(
         one!(group[2], 2);
         one!(group[3], 3);
     }
-    for &zj in groups.remainder() {
-        one!(zj, 0);
+    for &x in groups.remainder() {
+        one!(x, 0);
     }
     (kept, left_out, right_out)
 }
