@@ -17,9 +17,10 @@ use serde::{Deserialize, Serialize};
 /// `E ~ Bin(floor(g dx + U), lambda)` (fill `rounded`, drawn as the right hops of that many
 /// walkers, as in a cell). Then
 /// `N_i' = N_i - R_i - L_i + R_{i-1} + L_{i+1}` with `R_{-1} = E_L`, `L_n = E_R`. The cost of a
-/// step is independent of the number of walkers per cell (one binomial, and up to 1024 hops
-/// one random bit per hop, beyond a second binomial), and its mean is exactly the explicit
-/// finite-difference scheme: `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
+/// step is bounded independently of the number of walkers per cell (one binomial per cell;
+/// the right hops one random bit per hop while there are at most 1024, a second binomial
+/// beyond), and its mean is exactly the explicit finite-difference scheme:
+/// `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
 ///
 /// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `H_i, R_i` for
 /// `i = 0..n`; a draw whose count is `0` is skipped.
