@@ -1,8 +1,15 @@
 //! Hot kernels of the train model: events of the event-driven particle trains (the
 //! throughput counts expected events per step, `N_Sigma dt / tau`, so criterion reports
-//! time per event), and one step of the stochastic train continuum per train.
+//! time per event), one step of the stochastic train continuum per train, and one full
+//! step of the fig6 train hybrid.
 
 use ar_core::seed;
+use ar_core::system::{
+    ContinuumKind, Coupling, Layout, ParticleKind, Platform, Scheme, TrainSystem,
+};
+use ar_core::Fill;
+use ar_coupling::train::TrainRun;
+use ar_coupling::{Simulation, Streams};
 use ar_particles::trains::{EndReservoir, Trains};
 use ar_spde::train::{TrainContinuum, TrainEdge};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -61,5 +68,44 @@ fn continuum(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, events, continuum);
+/// One step of the fig6 panel (`configs/figures/fig6-velocity-gradient.toml`): 20 trains,
+/// platforms of 100 passengers at `v = -1, +1`, event-driven trains 0..10, stochastic
+/// explicit continuum 10..20, Poisson handshake, particles-first, `dt = 0.05 tau`.
+fn hybrid(c: &mut Criterion) {
+    let platform = |velocity| Platform {
+        passengers: 100.0,
+        velocity,
+    };
+    let sys = TrainSystem {
+        trains: 20,
+        tau: 1.0,
+        left: platform(-1.0),
+        right: platform(1.0),
+        dt: 0.05,
+        layout: Layout {
+            particle: ParticleKind::Trains,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..10,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+    };
+    let mut run = TrainRun::new(&sys, 61, 0).unwrap();
+    let mut rngs = Streams::new(61, 0);
+    for _ in 0..10_000 {
+        run.step(&mut rngs);
+    }
+    let mut group = c.benchmark_group("train_hybrid_step");
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("fig6_stochastic_particles_first", |b| {
+        b.iter(|| run.step(black_box(&mut rngs)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, events, continuum, hybrid);
 criterion_main!(benches);

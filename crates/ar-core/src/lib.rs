@@ -24,6 +24,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod exp;
 mod fill;
 mod grid;
 mod lagged;

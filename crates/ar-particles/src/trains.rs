@@ -10,23 +10,36 @@
 //! N_a -= 1 (v_a unchanged),   v_b <- (N_b v_b + v_a) / (N_b + 1),   N_b += 1.
 //! ```
 //!
-//! The algorithm is the exact one of the article: pick one of the `N_Sigma` passengers
-//! (trains and both reservoirs) uniformly and a direction uniformly, apply the jump (a
-//! reservoir passenger that picks the direction away from the block does nothing), and
-//! advance the clock by `(tau/N_Sigma) Exp(1)`. The process is a continuous-time Markov
+//! The algorithm is exact (the article's, without its idle picks): every train passenger
+//! counts two units of rate (one per direction), every reservoir passenger one (its jump
+//! toward the block), `W = 2 N_trains + N_L + N_R` units each of rate `1/(2 tau)`. An event
+//! picks one of the `W` units uniformly and applies its jump, and the clock advances by
+//! `(2 tau / W) Exp(1)`. The article picks one of the `N_Sigma` passengers and a direction
+//! and lets a reservoir passenger that picks the direction away from the block do nothing;
+//! dropping those idle picks leaves the same jump process (each jump has the same rate) and
+//! removes a coin flip from every reservoir event. The process is a continuous-time Markov
 //! chain, so the clock is continuous across steps: the unused part of the unit-rate
 //! exponential that was running at the end of a step is carried into the next one and
-//! rescaled by the new `N_Sigma` (memorylessness makes this exact even though the reservoir
+//! rescaled by the new `W` (memorylessness makes this exact even though the reservoir
 //! counts change between steps).
 //!
 //! Cost per event is independent of the number of trains: every train passenger has a slot
-//! in a flat array holding its train, so a uniform passenger is one uniform index, a jump
-//! between trains rewrites one slot, and a passenger that leaves is swap-removed.
+//! in a flat array holding its train, so a uniform unit is one uniform index (slot `u / 2`,
+//! direction `u % 2`), a jump between trains rewrites one slot, and a passenger that leaves
+//! is swap-removed.
+//!
+//! The event loop is built for the common event, a train passenger moving to a neighbouring
+//! train: two random words (the exponential and the uniform index), one division (the
+//! velocity average), no call. `2 tau / W` is kept and only recomputed when `W` changes (a
+//! passenger entering or leaving the trains); the rarer boundary events have no branch on
+//! their side or direction. A fully branch-free event was tried and was slower: it chains
+//! every event on the previous one through the passenger count, which the predicted
+//! branches here do not.
 
 use crate::ParticleError;
+use ar_core::exp::standard_exponential;
 use ar_core::Crossings;
 use rand::Rng;
-use rand_distr::{Distribution, Exp1};
 use serde::{Deserialize, Serialize};
 
 /// What lies beyond one end face of a train block during a step: a platform (fixed count
@@ -52,7 +65,7 @@ pub struct TrainCrossings {
     pub right_in_momentum: f64,
     /// Momentum carried out through the right face.
     pub right_out_momentum: f64,
-    /// Events (passenger picks, including reservoir picks that did nothing).
+    /// Events (jumps).
     pub events: u64,
 }
 
@@ -73,27 +86,6 @@ impl TrainCrossings {
         self.right_in_momentum += o.right_in_momentum;
         self.right_out_momentum += o.right_out_momentum;
         self.events += o.events;
-    }
-}
-
-/// Direction bits drawn 64 at a time (one `u64` per 64 events).
-#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
-struct Bits {
-    word: u64,
-    left: u32,
-}
-
-impl Bits {
-    #[inline(always)]
-    fn next<R: Rng + ?Sized>(&mut self, rng: &mut R) -> bool {
-        if self.left == 0 {
-            self.word = rng.next_u64();
-            self.left = 64;
-        }
-        let b = self.word & 1 == 1;
-        self.word >>= 1;
-        self.left -= 1;
-        b
     }
 }
 
@@ -128,8 +120,8 @@ fn uniform_below<R: Rng + ?Sized>(n: u64, rng: &mut R) -> u64 {
 /// The event-driven train block.
 ///
 /// Serializes its whole state: the passenger-to-train slots in their order (which a
-/// uniform pick indexes), the carried clock remainder `pending` and the unused direction
-/// bits, so that a restored block continues with the same events.
+/// uniform pick indexes) and the carried clock remainder `pending`, so that a restored
+/// block continues with the same events.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Trains {
     tau: f64,
@@ -141,7 +133,6 @@ pub struct Trains {
     /// `NaN` before the first step, serialized as `null`.
     #[serde(with = "nan_as_none")]
     pending: f64,
-    bits: Bits,
     events: u64,
 }
 
@@ -193,7 +184,6 @@ impl Trains {
             velocities,
             owner,
             pending: f64::NAN,
-            bits: Bits::default(),
             events: 0,
         })
     }
@@ -232,14 +222,6 @@ impl Trains {
         self.events
     }
 
-    /// Passenger `a -> b` (both trains), carrying `v_a`.
-    #[inline(always)]
-    fn arrive(&mut self, b: usize, v: f64) {
-        let nb = self.counts[b];
-        self.velocities[b] = (nb as f64 * self.velocities[b] + v) / (nb as f64 + 1.0);
-        self.counts[b] = nb + 1;
-    }
-
     /// Advance the block by `dt` with the reservoirs `left` and `right` beyond its ends
     /// (fixed during the step). Returns what crossed the end faces.
     pub fn step<R: Rng + ?Sized>(
@@ -249,74 +231,91 @@ impl Trains {
         dt: f64,
         rng: &mut R,
     ) -> TrainCrossings {
-        let mut c = TrainCrossings::default();
         if self.pending.is_nan() {
-            self.pending = Exp1.sample(rng);
+            self.pending = standard_exponential(rng);
         }
-        let last = self.counts.len() - 1;
+        let n = self.counts.len();
+        let last = n - 1;
         let (nl, nr) = (left.passengers, right.passengers);
+        let tau = self.tau;
+        // Local slices: their pointers stay in registers (stores through them cannot move
+        // the fields of `self`).
+        let counts = &mut self.counts[..n];
+        let vel = &mut self.velocities[..n];
+        let owner = &mut self.owner;
+        let mut events = 0u64;
+        let mut pending = self.pending;
         let mut remaining = dt;
-        loop {
-            let n_sigma = self.owner.len() as u64 + nl + nr;
-            if n_sigma == 0 {
-                break;
-            }
-            // Event rate N_Sigma / tau: the pending unit exponential lasts pending tau / N_Sigma.
-            let rate = n_sigma as f64 / self.tau;
-            let wait = self.pending / rate;
+        // Departures and arrivals [left, right], indexed by side rather than branched on:
+        // the side of a boundary event is a coin flip.
+        let (mut outs, mut out_p, mut ins) = ([0u64; 2], [0.0f64; 2], [0u64; 2]);
+        let ends = [(0, left.velocity), (last, right.velocity)];
+        let mut units = 2 * owner.len() as u64 + nl + nr;
+        // The pending unit exponential lasts pending 2 tau / W.
+        let mut scale = 2.0 * tau / units as i64 as f64;
+        while units > 0 {
+            let wait = pending * scale;
             if wait > remaining {
-                self.pending -= remaining * rate;
+                pending -= remaining / scale;
                 break;
             }
             remaining -= wait;
-            self.pending = Exp1.sample(rng);
-            c.events += 1;
-            let u = uniform_below(n_sigma, rng);
-            let right_dir = self.bits.next(rng);
-            let ntr = self.owner.len() as u64;
-            if u < ntr {
-                let k = u as usize;
-                let a = self.owner[k] as usize;
-                let va = self.velocities[a];
-                self.counts[a] -= 1;
-                let dest = if right_dir {
-                    (a < last).then_some(a + 1)
-                } else {
-                    a.checked_sub(1)
-                };
-                match dest {
-                    Some(b) => {
-                        self.owner[k] = b as u32;
-                        self.arrive(b, va);
-                    }
-                    None => {
-                        self.owner.swap_remove(k);
-                        if right_dir {
-                            c.counts.right_out += 1;
-                            c.right_out_momentum += va;
-                        } else {
-                            c.counts.left_out += 1;
-                            c.left_out_momentum += va;
-                        }
-                    }
+            pending = standard_exponential(rng);
+            events += 1;
+            let u = uniform_below(units, rng);
+            let ntr2 = 2 * owner.len() as u64;
+            if u < ntr2 {
+                let k = (u >> 1) as usize;
+                let right_dir = (u & 1) as usize;
+                let a = owner[k] as usize;
+                let va = vel[a];
+                counts[a] -= 1;
+                let b = (a + 2 * right_dir).wrapping_sub(1);
+                if b < n {
+                    owner[k] = b as u32;
+                    arrive(counts, vel, b, va);
+                    continue;
                 }
-            } else if u < ntr + nl {
-                if right_dir {
-                    self.owner.push(0);
-                    self.arrive(0, left.velocity);
-                    c.counts.left_in += 1;
-                    c.left_in_momentum += left.velocity;
-                }
-            } else if !right_dir {
-                self.owner.push(last as u32);
-                self.arrive(last, right.velocity);
-                c.counts.right_in += 1;
-                c.right_in_momentum += right.velocity;
+                owner.swap_remove(k);
+                outs[right_dir] += 1;
+                out_p[right_dir] += va;
+            } else {
+                let side = (u >= ntr2 + nl) as usize;
+                let (b, v) = ends[side];
+                owner.push(b as u32);
+                arrive(counts, vel, b, v);
+                ins[side] += 1;
             }
+            units = 2 * owner.len() as u64 + nl + nr;
+            scale = 2.0 * tau / units as i64 as f64;
         }
-        self.events += c.events;
-        c
+        let ([left_out, right_out], [left_in, right_in]) = (outs, ins);
+        let [left_out_p, right_out_p] = out_p;
+        self.pending = pending;
+        self.events += events;
+        TrainCrossings {
+            counts: Crossings {
+                left_in,
+                left_out,
+                right_in,
+                right_out,
+            },
+            left_in_momentum: left_in as f64 * left.velocity,
+            left_out_momentum: left_out_p,
+            right_in_momentum: right_in as f64 * right.velocity,
+            right_out_momentum: right_out_p,
+            events,
+        }
     }
+}
+
+/// Passenger into train `b` carrying `v`: `v_b <- (N_b v_b + v) / (N_b + 1)`, `N_b += 1`.
+#[inline(always)]
+fn arrive(counts: &mut [u64], vel: &mut [f64], b: usize, v: f64) {
+    let nb = counts[b];
+    let nbf = nb as i64 as f64;
+    vel[b] = (nbf * vel[b] + v) / (nbf + 1.0);
+    counts[b] = nb + 1;
 }
 
 #[cfg(test)]
@@ -374,6 +373,28 @@ mod tests {
             (arrivals as f64 - mean).abs() < 5.0 * mean.sqrt(),
             "{arrivals} vs {mean}"
         );
+    }
+
+    #[test]
+    fn passengers_leave_each_way_at_half_the_rate() {
+        // One train of N passengers, empty platforms: each passenger has left by time T
+        // with probability 1 - exp(-T/tau), through either end with probability 1/2.
+        let n = 100_000u64;
+        let mut t = Trains::new(vec![n], vec![0.5], 1.0).unwrap();
+        let mut rng = stream(4, 0, Component::Other(0));
+        let (mut lo, mut ro) = (0u64, 0u64);
+        for _ in 0..10 {
+            let c = t.step(plat(0, 0.0), plat(0, 0.0), 0.01, &mut rng);
+            lo += c.counts.left_out;
+            ro += c.counts.right_out;
+            assert_eq!(c.left_out_momentum, 0.5 * c.counts.left_out as f64);
+        }
+        let p = 0.5 * (1.0 - (-0.1f64).exp());
+        let (mean, sd) = (p * n as f64, (p * (1.0 - p) * n as f64).sqrt());
+        for x in [lo, ro] {
+            assert!((x as f64 - mean).abs() < 5.0 * sd, "{x} vs {mean}");
+        }
+        assert_eq!(t.total(), n - lo - ro);
     }
 
     proptest! {
