@@ -17,8 +17,8 @@
 //! than its passengers (`2 r dt <= 1`).
 
 use crate::SpdeError;
+use ar_core::normal::standard_normal;
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// What lies beyond one end face of a train continuum block during one step.
@@ -59,7 +59,7 @@ pub struct TrainTransfer {
 
 /// A block of continuum trains.
 ///
-/// Serializes its whole state (the face-flux buffers are scratch, rewritten every step).
+/// Serializes its whole state.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainContinuum {
     rdt: f64,
@@ -67,8 +67,6 @@ pub struct TrainContinuum {
     n: Vec<f64>,
     p: Vec<f64>,
     noisy: Vec<bool>,
-    mass_flux: Vec<f64>,
-    momentum_flux: Vec<f64>,
     negative_events: u64,
     empty_sources: u64,
 }
@@ -128,8 +126,6 @@ impl TrainContinuum {
             n,
             p,
             noisy,
-            mass_flux: vec![0.0; cells + 1],
-            momentum_flux: vec![0.0; cells + 1],
             negative_events: 0,
             empty_sources: 0,
         })
@@ -194,30 +190,12 @@ impl TrainContinuum {
         self.empty_sources
     }
 
-    /// Velocity carried by a source train.
-    #[inline]
-    fn source_velocity(&mut self, i: usize) -> f64 {
-        if self.n[i] > 0.0 {
-            self.p[i] / self.n[i]
-        } else {
-            self.empty_sources += 1;
-            0.0
-        }
-    }
-
-    /// Directional flux `r dt n + noise` from a source of `n` passengers.
-    #[inline]
-    fn directional<R: Rng + ?Sized>(rdt: f64, n: f64, noisy: bool, rng: &mut R) -> f64 {
-        let mut j = rdt * n;
-        if noisy {
-            let xi: f64 = StandardNormal.sample(rng);
-            j += (rdt * n.max(0.0)).sqrt() * xi;
-        }
-        j
-    }
-
     /// Advance one step with `left` and `right` beyond the end faces. Returns what entered
     /// the block through them.
+    ///
+    /// One pass over the faces: the right source of face `f` (train `f`, its velocity and
+    /// noise amplitude computed once) is the left source of face `f + 1`, and train `f - 1` is updated as
+    /// soon as both of its faces are known.
     pub fn step<R: Rng + ?Sized>(
         &mut self,
         left: TrainEdge,
@@ -226,7 +204,36 @@ impl TrainContinuum {
     ) -> TrainTransfer {
         let m = self.cells();
         let rdt = self.rdt;
+        let (n, p, noisy) = (&mut self.n[..m], &mut self.p[..m], &self.noisy[..m + 1]);
+        // A source: (n, v, noise amplitude sqrt(r dt max(n, 0))), each computed once.
+        let source = |n: f64, v: f64| (n, v, (rdt * n.max(0.0)).sqrt());
+        let platform = |e: TrainEdge| match e {
+            TrainEdge::Platform {
+                passengers,
+                velocity,
+            } => source(passengers, velocity),
+            TrainEdge::Transfer { .. } => (0.0, 0.0, 0.0),
+        };
+        // Directional flux `r dt n + noise` from a source.
+        let mut directional = |(n, _, amp): (f64, f64, f64), noisy: bool| {
+            let mut j = rdt * n;
+            if noisy {
+                j += amp * standard_normal(rng);
+            }
+            j
+        };
+        // The left source of the current face, and the flux through the last one.
+        let mut a = platform(left);
+        let mut prev = (0.0, 0.0);
+        let mut out = TrainTransfer::default();
+        let (mut empties, mut negatives) = (0u64, 0u64);
         for f in 0..=m {
+            let b = if f < m {
+                let nb = n[f];
+                source(nb, if nb > 0.0 { p[f] / nb } else { 0.0 })
+            } else {
+                platform(right)
+            };
             let edge = if f == 0 {
                 Some(left)
             } else if f == m {
@@ -234,7 +241,7 @@ impl TrainContinuum {
             } else {
                 None
             };
-            let (mass, mom) = match edge {
+            let flux = match edge {
                 Some(TrainEdge::Transfer { mass, momentum }) => {
                     if f == 0 {
                         (mass, momentum)
@@ -243,51 +250,30 @@ impl TrainContinuum {
                     }
                 }
                 _ => {
-                    let noisy = self.noisy[f];
-                    // Left source a, right source b: a cell or a platform.
-                    let (na, va) = match (f, left) {
-                        (
-                            0,
-                            TrainEdge::Platform {
-                                passengers,
-                                velocity,
-                            },
-                        ) => (passengers, velocity),
-                        (0, _) => unreachable!("a transfer edge is handled above"),
-                        _ => (self.n[f - 1], self.source_velocity(f - 1)),
-                    };
-                    let (nb, vb) = match (f == m, right) {
-                        (
-                            true,
-                            TrainEdge::Platform {
-                                passengers,
-                                velocity,
-                            },
-                        ) => (passengers, velocity),
-                        (true, _) => unreachable!("a transfer edge is handled above"),
-                        _ => (self.n[f], self.source_velocity(f)),
-                    };
-                    let jr = Self::directional(rdt, na, noisy, rng);
-                    let jl = Self::directional(rdt, nb, noisy, rng);
-                    (jr - jl, va * jr - vb * jl)
+                    // A train with n <= 0 sends no momentum (v = 0); platforms are not counted.
+                    empties += (f > 0 && a.0 <= 0.0) as u64 + (f < m && b.0 <= 0.0) as u64;
+                    let jr = directional(a, noisy[f]);
+                    let jl = directional(b, noisy[f]);
+                    (jr - jl, a.1 * jr - b.1 * jl)
                 }
             };
-            self.mass_flux[f] = mass;
-            self.momentum_flux[f] = mom;
-        }
-        for i in 0..m {
-            self.n[i] += self.mass_flux[i] - self.mass_flux[i + 1];
-            self.p[i] += self.momentum_flux[i] - self.momentum_flux[i + 1];
-            if self.n[i] < 0.0 {
-                self.negative_events += 1;
+            if f == 0 {
+                out.left_mass = flux.0;
+                out.left_momentum = flux.1;
+            } else {
+                let i = f - 1;
+                n[i] += prev.0 - flux.0;
+                p[i] += prev.1 - flux.1;
+                negatives += (n[i] < 0.0) as u64;
             }
+            prev = flux;
+            a = b;
         }
-        TrainTransfer {
-            left_mass: self.mass_flux[0],
-            left_momentum: self.momentum_flux[0],
-            right_mass: -self.mass_flux[m],
-            right_momentum: -self.momentum_flux[m],
-        }
+        out.right_mass = -prev.0;
+        out.right_momentum = -prev.1;
+        self.empty_sources += empties;
+        self.negative_events += negatives;
+        out
     }
 }
 
