@@ -253,30 +253,41 @@ impl Trains {
         let mut units = 2 * owner.len() as u64 + nl + nr;
         // The pending unit exponential lasts pending 2 tau / W.
         let mut scale = 2.0 * tau / units as i64 as f64;
-        while units > 0 {
-            let wait = pending * scale;
-            if wait > remaining {
-                pending -= remaining / scale;
-                break;
-            }
-            remaining -= wait;
-            pending = standard_exponential(rng);
-            events += 1;
-            let u = uniform_below(units, rng);
-            let ntr2 = 2 * owner.len() as u64;
+        'step: while units > 0 {
+            // Moves between trains until the next boundary event: the slots are a plain
+            // slice here (pointer and length stay in registers).
+            let slots = &mut owner[..];
+            let ntr2 = 2 * slots.len() as u64;
+            let u = loop {
+                let wait = pending * scale;
+                if wait > remaining {
+                    pending -= remaining / scale;
+                    break 'step;
+                }
+                remaining -= wait;
+                pending = standard_exponential(rng);
+                events += 1;
+                let u = uniform_below(units, rng);
+                if u < ntr2 {
+                    let k = (u >> 1) as usize;
+                    let a = slots[k] as usize;
+                    let b = (a + 2 * (u & 1) as usize).wrapping_sub(1);
+                    if b < n {
+                        let va = vel[a];
+                        counts[a] -= 1;
+                        slots[k] = b as u32;
+                        arrive(counts, vel, b, va);
+                        continue;
+                    }
+                }
+                break u;
+            };
+            // A passenger leaves through an end face, or one joins from a reservoir.
             if u < ntr2 {
-                let k = (u >> 1) as usize;
-                let right_dir = (u & 1) as usize;
-                let a = owner[k] as usize;
+                let (k, right_dir) = ((u >> 1) as usize, (u & 1) as usize);
+                let a = owner.swap_remove(k) as usize;
                 let va = vel[a];
                 counts[a] -= 1;
-                let b = (a + 2 * right_dir).wrapping_sub(1);
-                if b < n {
-                    owner[k] = b as u32;
-                    arrive(counts, vel, b, va);
-                    continue;
-                }
-                owner.swap_remove(k);
                 outs[right_dir] += 1;
                 out_p[right_dir] += va;
             } else {
