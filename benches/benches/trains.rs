@@ -1,7 +1,8 @@
 //! Hot kernels of the train model: events of the event-driven particle trains (the
-//! throughput counts expected events per step, `N_Sigma dt / tau`, so criterion reports
-//! time per event), one step of the stochastic train continuum per train, and one full
-//! step of the fig6 train hybrid.
+//! throughput counts the article's expected events per step, `N_Sigma dt / tau`, so
+//! criterion reports time per article event; the loop itself skips the article's idle
+//! reservoir picks and runs `(N_trains + (N_L + N_R) / 2) dt / tau` jumps), one step of the
+//! stochastic train continuum per train, and one full step of the fig6 train hybrid.
 
 use ar_core::seed;
 use ar_core::system::{

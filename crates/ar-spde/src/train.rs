@@ -17,7 +17,7 @@
 //! than its passengers (`2 r dt <= 1`).
 
 use crate::SpdeError;
-use ar_core::normal::standard_normal;
+use ar_core::normal::fill_standard_normal;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -59,7 +59,7 @@ pub struct TrainTransfer {
 
 /// A block of continuum trains.
 ///
-/// Serializes its whole state.
+/// Serializes its whole state (the normals buffer is scratch, refilled every step).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainContinuum {
     rdt: f64,
@@ -67,6 +67,8 @@ pub struct TrainContinuum {
     n: Vec<f64>,
     p: Vec<f64>,
     noisy: Vec<bool>,
+    #[serde(skip)]
+    normals: Vec<f64>,
     negative_events: u64,
     empty_sources: u64,
 }
@@ -126,6 +128,7 @@ impl TrainContinuum {
             n,
             p,
             noisy,
+            normals: vec![0.0; 2 * (cells + 1)],
             negative_events: 0,
             empty_sources: 0,
         })
@@ -204,6 +207,15 @@ impl TrainContinuum {
     ) -> TrainTransfer {
         let m = self.cells();
         let rdt = self.rdt;
+        // The step's normals in one fill (same order as one at a time: face by face, the
+        // rightward flux first), so that the generator stays in registers while drawing.
+        let is_transfer = |e: TrainEdge| matches!(e, TrainEdge::Transfer { .. });
+        let noisy_faces = self.noisy.iter().filter(|&&x| x).count()
+            - (self.noisy[0] && is_transfer(left)) as usize
+            - (self.noisy[m] && is_transfer(right)) as usize;
+        self.normals.resize(2 * (m + 1), 0.0); // allocates only after deserializing
+        fill_standard_normal(rng, &mut self.normals[..2 * noisy_faces]);
+        let mut xi = self.normals.iter();
         let (n, p, noisy) = (&mut self.n[..m], &mut self.p[..m], &self.noisy[..m + 1]);
         // A source: (n, v, noise amplitude sqrt(r dt max(n, 0))), each computed once.
         let source = |n: f64, v: f64| (n, v, (rdt * n.max(0.0)).sqrt());
@@ -218,7 +230,7 @@ impl TrainContinuum {
         let mut directional = |(n, _, amp): (f64, f64, f64), noisy: bool| {
             let mut j = rdt * n;
             if noisy {
-                j += amp * standard_normal(rng);
+                j += amp * xi.next().expect("one normal per noisy directional flux");
             }
             j
         };
