@@ -32,9 +32,9 @@
 //! train: two random words (the exponential and the uniform index), one division (the
 //! velocity average), no call. `2 tau / W` is kept and only recomputed when `W` changes (a
 //! passenger entering or leaving the trains); the rarer boundary events have no branch on
-//! their side or direction. A fully branch-free event was tried and was slower: it chains
-//! every event on the previous one through the passenger count, which the predicted
-//! branches here do not.
+//! their side or direction. A fully branch-free event was tried and dropped: it took more
+//! instructions (~150 against ~90 per event) and chains every event on the previous one
+//! through the passenger count, which the predicted branches here do not.
 
 use crate::ParticleError;
 use ar_core::exp::standard_exponential;
