@@ -130,7 +130,10 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
 
     /// Mass books since construction.
     pub fn balance(&self) -> MassBalance {
-        self.balance
+        MassBalance {
+            current: self.total_mass(),
+            ..self.balance
+        }
     }
 
     /// Negative-density events in the continuum blocks.
@@ -156,7 +159,7 @@ impl<P: ParticleMethod, C: ContinuumMethod> Hybrid<P, C> {
                 Coupling::Reflux => self.step_reflux(rng_particles, rng_continuum),
             }
         }
-        self.balance.current = self.total_mass();
+        // `balance.current` is summed when read (`balance`), not every step.
     }
 
     /// Handshake (or reservoir) densities beyond the particle block's two ends.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 pub struct MassBalance {
     /// Total mass at construction.
     pub initial: f64,
-    /// Total mass now.
+    /// Total mass now (a run keeps the other books and sums this one when they are read).
     pub current: f64,
     /// Mass that entered through the left outer boundary.
     pub left_in: f64,

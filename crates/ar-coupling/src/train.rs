@@ -45,7 +45,7 @@ type Transfer = (f64, f64);
 pub struct MomentumBalance {
     /// Total momentum at construction.
     pub initial: f64,
-    /// Total momentum now.
+    /// Total momentum now (summed when the books are read).
     pub current: f64,
     /// Momentum that entered through the two outer faces.
     pub boundary_in: f64,
@@ -191,7 +191,10 @@ impl TrainRun {
 
     /// The momentum books since construction.
     pub fn momentum_balance(&self) -> MomentumBalance {
-        self.momentum
+        MomentumBalance {
+            current: self.total_momentum(),
+            ..self.momentum
+        }
     }
 
     /// Samples refused by [`observe`](Simulation::observe) because a train was empty.
@@ -460,8 +463,8 @@ impl Simulation for TrainRun {
                 Coupling::Reflux => self.step_reflux(rp, rc),
             }
         }
-        self.balance.current = self.total_mass();
-        self.momentum.current = self.total_momentum();
+        // The books' `current` totals are summed when read (`balance`, `momentum_balance`),
+        // not here: the sums over every train were ~4 % of a fig6 step.
     }
 
     /// # Panics
@@ -476,7 +479,10 @@ impl Simulation for TrainRun {
     }
 
     fn balance(&self) -> MassBalance {
-        self.balance
+        MassBalance {
+            current: self.total_mass(),
+            ..self.balance
+        }
     }
 
     fn negative_events(&self) -> u64 {
