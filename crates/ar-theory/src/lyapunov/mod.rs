@@ -3,7 +3,7 @@
 //!
 //! | path | method | cost | when |
 //! |---|---|---|---|
-//! | [`discrete_symmetric`], [`continuous_symmetric`] | `A = Q L Q^T`, `C = Q [ (Q^T S Q)_ij / (1 - l_i l_j) ] Q^T` (continuous: `-(Q^T B Q)_ij / (l_i + l_j)`) | `O(n^3)` | `A` symmetric |
+//! | [`discrete_symmetric`], [`continuous_symmetric`] | `A = Q L Q^T` (tridiagonal `A`: faer's tridiagonal divide and conquer directly), `C = Q [ (Q^T S Q)_ij / (1 - l_i l_j) ] Q^T` (continuous: `-(Q^T B Q)_ij / (l_i + l_j)`) | `O(n^3)` | `A` symmetric |
 //! | [`discrete_general`], [`continuous_general`] | real eigendecomposition `A = V D V^{-1}` (`D` block diagonal with `1x1` and `2x2` blocks), block-wise solve of the transformed equation, iterative refinement, fallback to [`discrete_doubling`] (continuous: Cayley transform + doubling) | `O(n^3)` | any stable `A` |
 //! | [`discrete_kronecker`], [`continuous_kronecker`] | dense `n^2 x n^2` LU of `I - A (x) A` (`I (x) A + A (x) I`) | `O(n^6)` | test oracle, small `n` |
 //!
@@ -25,8 +25,11 @@
 //! [`RESIDUAL_TOLERANCE`] and the backward error exceeds [`BACKWARD_TOLERANCE`]. The
 //! symmetric and eigen paths refine iteratively (at most two corrections with the same
 //! factorisation) while the residual is above `1e-11`; banded `A` and `S` (the diffusion
-//! maps) are multiplied in `O(n^2 w)`.
+//! maps) are multiplied in `O(n^2 w)`. For `A` near `I` (or `-I`) the discrete residual is
+//! formed through `B = I - A` (see [`discrete_residual`]), which resolves it about ten times
+//! below the rounding noise of `C - A C A^T` for the diffusion maps.
 
+mod band;
 mod doubling;
 mod general;
 mod kronecker;
@@ -38,6 +41,7 @@ pub use kronecker::{continuous_kronecker, discrete_kronecker};
 pub use symmetric::{continuous_symmetric, discrete_symmetric};
 
 use crate::TheoryError;
+use band::Band;
 use faer::{Mat, MatRef};
 
 /// Relative residual above which a solve is an error.
@@ -103,7 +107,9 @@ pub fn continuous(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, Th
     }
 }
 
-/// `||C - A C A^T - S||_F / ||S||_F` (absolute if `S = 0`).
+/// `||C - A C A^T - S||_F / ||S||_F` (absolute if `S = 0`), with `C - A C A^T` formed as
+/// `sigma (B C + C B^T) - B C B^T`, `B = sigma I - A`, when `A` is nearer `sigma I`
+/// (`sigma = +-1`) than `0` in the Frobenius norm.
 ///
 /// # Panics
 /// On mismatched shapes.
@@ -122,14 +128,87 @@ pub fn continuous_residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_,
 }
 
 /// `R = S - (C - A C A^T)` and its relative norm.
+///
+/// For `A` near `sigma I` (`sigma = +-1`, see [`shift`]) the difference `C - A C A^T` is
+/// formed as `sigma (B C + C B^T) - B C B^T` with `B = sigma I - A`: algebraically the same,
+/// but its rounding error is `eps ||B|| ||C||` instead of `eps ||A|| ||C||`, so the
+/// residual of a nearly unstable map (the explicit diffusion map: `||B|| = 4 lambda`,
+/// `||C|| >> ||S||`) is resolved below the noise of the direct form and iterative refinement
+/// can act on it.
 pub(crate) fn discrete_r(
     a: MatRef<'_, f64>,
     s: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
 ) -> (Mat<f64>, f64) {
-    let r = s - c + a_x_at(a, c);
+    let sigma = shift(a);
+    let r = if sigma == 0.0 {
+        // (S - C) + A C A^T, in place in A C A^T (addition commutes bit for bit).
+        let mut r = a_x_at(a, c);
+        for j in 0..r.ncols() {
+            for (i, rij) in r.col_as_slice_mut(j).iter_mut().enumerate() {
+                *rij += s[(i, j)] - c[(i, j)];
+            }
+        }
+        r
+    } else {
+        // B = sigma I - A, exact when sigma a_ii is in [1/2, 2] (Sterbenz), as for every
+        // diffusion map.
+        let (bc, cbt, mut r) = if let Some(band) = Band::of(a) {
+            let b = band.shifted(sigma);
+            let bc = b.left(c);
+            let cbt = b.right_t(c);
+            let bcbt = b.right_t(bc.as_ref());
+            (bc, cbt, bcbt)
+        } else {
+            let n = a.nrows();
+            let b = Mat::from_fn(n, n, |i, j| {
+                if i == j {
+                    sigma - a[(i, j)]
+                } else {
+                    -a[(i, j)]
+                }
+            });
+            let bc = &b * c;
+            // C B^T = (B C)^T when C is symmetric (the symmetric problems): one product fewer.
+            let cbt = if exactly_symmetric(c) {
+                bc.transpose().to_owned()
+            } else {
+                c * b.transpose()
+            };
+            let bcbt = &bc * b.transpose();
+            (bc, cbt, bcbt)
+        };
+        let n = a.nrows();
+        for j in 0..n {
+            for (i, rij) in r.col_as_slice_mut(j).iter_mut().enumerate() {
+                let d = sigma * (bc[(i, j)] + cbt[(i, j)]) - *rij;
+                *rij = s[(i, j)] - d;
+            }
+        }
+        r
+    };
     let n = r.norm_l2();
     (r, relative(n, s.norm_l2()))
+}
+
+/// The `sigma` in `{-1, 0, 1}` minimising `||A - sigma I||_F`
+/// (`= ||A||^2 - 2 sigma tr A + n sigma^2`): `1` when `tr A > n/2`, `-1` when
+/// `tr A < -n/2`, else `0`.
+pub(crate) fn shift(a: MatRef<'_, f64>) -> f64 {
+    let n = a.nrows().min(a.ncols());
+    let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
+    if trace > 0.5 * n as f64 {
+        1.0
+    } else if trace < -0.5 * n as f64 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn exactly_symmetric(c: MatRef<'_, f64>) -> bool {
+    let n = c.nrows();
+    n == c.ncols() && (0..n).all(|j| (j + 1..n).all(|i| c[(i, j)] == c[(j, i)]))
 }
 
 /// `R = A C + C A^T + B` and its relative norm.
@@ -138,16 +217,23 @@ pub(crate) fn continuous_r(
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
 ) -> (Mat<f64>, f64) {
-    let ac = mul_left(a, c);
-    // C A^T = (A C^T)^T
-    let cat = mul_left(a, c.transpose());
-    let r = &ac + cat.transpose() + b;
+    let (ac, cat) = match Band::of(a) {
+        Some(band) => (band.left(c), band.right_t(c)),
+        None => (a * c, c * a.transpose()),
+    };
+    let r = &ac + cat + b;
     let n = r.norm_l2();
     (r, relative(n, b.norm_l2()))
 }
 
 /// Half-bandwidth `max |i - j|` over the non-zero entries.
 pub(crate) fn bandwidth(a: MatRef<'_, f64>) -> usize {
+    // The bandwidth of `A^T` is that of `A`: scan in memory order.
+    let a = if a.row_stride() == 1 {
+        a
+    } else {
+        a.transpose()
+    };
     let mut w = 0;
     for j in 0..a.ncols() {
         for i in 0..a.nrows() {
@@ -161,30 +247,18 @@ pub(crate) fn bandwidth(a: MatRef<'_, f64>) -> usize {
 
 /// `X Y`, in `O(n^2 w)` when `X` is banded with half-bandwidth `w <= n/16`.
 pub(crate) fn mul_left(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
-    let n = x.nrows();
-    let w = bandwidth(x);
-    if x.nrows() != x.ncols() || 16 * w > n {
-        return x * y;
+    match Band::of(x) {
+        Some(band) => band.left(y),
+        None => x * y,
     }
-    let mut out = Mat::<f64>::zeros(n, y.ncols());
-    for j in 0..y.ncols() {
-        for k in 0..n {
-            let ykj = y[(k, j)];
-            if ykj == 0.0 {
-                continue;
-            }
-            for i in k.saturating_sub(w)..(k + w + 1).min(n) {
-                out[(i, j)] += x[(i, k)] * ykj;
-            }
-        }
-    }
-    out
 }
 
-/// `A X A^T = (A (A X)^T)^T`, banded-aware.
+/// `A X A^T`, banded-aware, column by column (no strided passes).
 pub(crate) fn a_x_at(a: MatRef<'_, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
-    let p = mul_left(a, x);
-    mul_left(a, p.transpose()).transpose().to_owned()
+    match Band::of(a) {
+        Some(band) => band.right_t(band.left(x).as_ref()),
+        None => a * x * a.transpose(),
+    }
 }
 
 /// Iterative refinement: `C_0 = solve(rhs)`, `C_{k+1} = C_k + solve(R_k)` while the
