@@ -172,6 +172,7 @@ pub(crate) fn btrs_with<R: Rng + ?Sized>(s: &BtrsSetup, lpq: f64, rng: &mut R) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::walkers::chi2::assert_fits;
     use ar_core::seed;
 
     #[test]
@@ -218,28 +219,11 @@ mod tests {
                 let kf = k as f64;
                 lpmf.push(lpmf[k as usize - 1] + ((nf - kf + 1.0) / kf).ln() + lpq);
             }
-            // (observed, expected) per cell; the leftover upper tail joins the last cell.
-            let mut bins: Vec<(f64, f64)> = Vec::new();
-            let (mut obs_acc, mut exp_acc) = (0.0, 0.0);
-            for k in 0..=n {
-                exp_acc += lpmf[k as usize].exp() * draws as f64;
-                obs_acc += *hist.get(&k).unwrap_or(&0) as f64;
-                if exp_acc >= 20.0 {
-                    bins.push((obs_acc, exp_acc));
-                    (obs_acc, exp_acc) = (0.0, 0.0);
-                }
-            }
-            let last = bins.last_mut().unwrap();
-            (last.0, last.1) = (last.0 + obs_acc, last.1 + exp_acc);
-            let chi2: f64 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
-            let cells = bins.len();
-            let df = (cells - 1) as f64;
-            let t = 2.0 / (9.0 * df);
-            let limit = df * (1.0 - t + 4.75 * t.sqrt()).powi(3);
-            assert!(
-                chi2 < limit,
-                "n = {n}, p = {p}: chi2 = {chi2} over {df} dof, limit {limit}"
-            );
+            let observed: Vec<f64> = (0..=n)
+                .map(|k| *hist.get(&k).unwrap_or(&0) as f64)
+                .collect();
+            let expected: Vec<f64> = lpmf.iter().map(|l| l.exp() * draws as f64).collect();
+            assert_fits(&observed, &expected, &format!("n = {n}, p = {p}"));
         }
     }
 }

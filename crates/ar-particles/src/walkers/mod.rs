@@ -9,6 +9,8 @@ pub use params::WalkerParams;
 pub(crate) use sampler::{heads, BinomialTable, FillSampler};
 
 #[cfg(test)]
+mod chi2;
+#[cfg(test)]
 mod gaussian_tests;
 #[cfg(test)]
 mod lattice_tests;

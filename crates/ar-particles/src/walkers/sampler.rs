@@ -242,6 +242,7 @@ fn binomial(n: u64, p: f64) -> Binomial {
 mod tests {
     use super::*;
     use crate::walkers::btrs::btrs;
+    use crate::walkers::chi2::assert_fits;
     use ar_core::seed;
     use rand::RngCore;
 
@@ -305,28 +306,15 @@ mod tests {
             }
             // ln C(h, k) 2^-h, by ratios from k = 0.
             let mut lp = -(h as f64) * std::f64::consts::LN_2;
-            let (mut o, mut e) = (0.0, 0.0);
-            let mut bins: Vec<(f64, f64)> = Vec::new();
-            for k in 0..=h {
-                if k > 0 {
-                    lp += ((h - k + 1) as f64 / k as f64).ln();
-                }
-                (o, e) = (o + hist[k as usize], e + lp.exp() * draws as f64);
-                if e >= 20.0 {
-                    bins.push((o, e));
-                    (o, e) = (0.0, 0.0);
-                }
-            }
-            let last = bins.last_mut().unwrap();
-            (last.0, last.1) = (last.0 + o, last.1 + e);
-            let chi2: f64 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
-            let df = (bins.len() - 1) as f64;
-            let t = 2.0 / (9.0 * df);
-            let limit = df * (1.0 - t + 4.75 * t.sqrt()).powi(3);
-            assert!(
-                chi2 < limit,
-                "h = {h}: chi2 = {chi2} over {df} dof, limit {limit}"
-            );
+            let expected: Vec<f64> = (0..=h)
+                .map(|k| {
+                    if k > 0 {
+                        lp += ((h - k + 1) as f64 / k as f64).ln();
+                    }
+                    lp.exp() * draws as f64
+                })
+                .collect();
+            assert_fits(&hist, &expected, &format!("h = {h}"));
         }
         // Stream use: ceil(h / 64) words up to the limit.
         let mut a = seed::stream(11, 0, seed::Component::Other(2));
