@@ -21,15 +21,20 @@ const ZIG_EXP_R: f64 = 7.697117470131050077;
 /// A standard exponential deviate, identical to `rng.sample(rand_distr::Exp1)`.
 #[inline(always)]
 pub fn standard_exponential<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    let bits = rng.next_u64();
-    let i = bits as usize & 0xff;
-    // 52 high bits as a float in [1, 2), minus (1 - eps/2): u in (0, 1).
-    let u = f64::from_bits((bits >> 12) | (1023u64 << 52)) - (1.0 - f64::EPSILON / 2.0);
-    let x = u * ZIG_EXP_X[i];
+    let (i, x) = candidate(rng.next_u64());
     if x < ZIG_EXP_X[i + 1] {
         return x;
     }
     slow(rng, i, x)
+}
+
+/// Layer `i` (the low 8 bits) and the candidate `x = u X_i` of one ziggurat iteration.
+#[inline(always)]
+fn candidate(bits: u64) -> (usize, f64) {
+    let i = bits as usize & 0xff;
+    // 52 high bits as a float in [1, 2), minus (1 - eps/2): u in (0, 1).
+    let u = f64::from_bits((bits >> 12) | (1023u64 << 52)) - (1.0 - f64::EPSILON / 2.0);
+    (i, u * ZIG_EXP_X[i])
 }
 
 /// The rest of the ziggurat's first iteration (base layer or wedge), then its loop.
@@ -39,10 +44,7 @@ fn slow<R: Rng + ?Sized>(rng: &mut R, i: usize, x: f64) -> f64 {
         return x;
     }
     loop {
-        let bits = rng.next_u64();
-        let i = bits as usize & 0xff;
-        let u = f64::from_bits((bits >> 12) | (1023u64 << 52)) - (1.0 - f64::EPSILON / 2.0);
-        let x = u * ZIG_EXP_X[i];
+        let (i, x) = candidate(rng.next_u64());
         if x < ZIG_EXP_X[i + 1] {
             return x;
         }
