@@ -171,6 +171,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     let dir = out.unwrap_or_else(|| default_out(&config, ""));
                     let meta = Meta {
                         version: env!("CARGO_PKG_VERSION").into(),
+                        format: CHECKPOINT_FORMAT,
                         config: cfg.clone(),
                         seed: opt.seed,
                         replicas: [opt.replicas.start, opt.replicas.end],
@@ -230,6 +231,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let cfg = &shard.config;
             let meta = Meta {
                 version: shard.version.clone(),
+                format: CHECKPOINT_FORMAT,
                 config: cfg.clone(),
                 seed: shard.seed,
                 replicas: shard.replicas,
@@ -268,11 +270,23 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
 /// The checkpoint folder inside a run's output folder.
 pub const CHECKPOINT: &str = "checkpoint";
 
+/// Layout version of the saved simulation states. 2: the lattice walkers' hops-then-coins
+/// samplers and the train block without direction bits (1: the first release).
+pub const CHECKPOINT_FORMAT: u32 = 2;
+
+fn first_format() -> u32 {
+    1
+}
+
 /// What a resumed run needs besides the replica states: written when a run starts.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Meta {
     /// arsim version that started the run.
     pub version: String,
+    /// Layout of the saved simulation states ([`CHECKPOINT_FORMAT`] when written by this
+    /// arsim; absent, read as 1, in checkpoints of the first release).
+    #[serde(default = "first_format")]
+    pub format: u32,
     /// The parsed config.
     pub config: Config,
     /// Master seed.
@@ -306,13 +320,22 @@ impl Meta {
                 p.display()
             ))
         })?;
-        serde_json::from_str(&text).map_err(|e| {
+        let meta: Self = serde_json::from_str(&text).map_err(|e| {
             ConfigError(format!(
                 "--resume {}: damaged {}: {e}",
                 dir.display(),
                 p.display()
             ))
-        })
+        })?;
+        if meta.format != CHECKPOINT_FORMAT {
+            return Err(ConfigError(format!(
+                "--resume {}: checkpoint format {} (arsim {}), this arsim reads format {CHECKPOINT_FORMAT}: the saved simulation state changed between the versions; start the run again",
+                dir.display(),
+                meta.format,
+                meta.version
+            )));
+        }
+        Ok(meta)
     }
 
     fn options(&self, threads: usize) -> RunOptions {

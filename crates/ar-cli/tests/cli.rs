@@ -282,6 +282,47 @@ fn resume_after_a_kill_gives_identical_files() {
     );
 }
 
+/// A checkpoint of another state layout (here: the first release's, whose meta.json has no
+/// `format`) is refused with one line naming both formats, and nothing is written.
+#[test]
+fn resume_refuses_a_checkpoint_of_another_format() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = BASE.replace("steps = 4000", "steps = 20000000");
+    let cfg = write_config(tmp.path(), "long.toml", &long);
+    let b = tmp.path().join("b");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(["run", cfg.to_str().unwrap(), "--out", b.to_str().unwrap()])
+        .args(["--checkpoint-every", "50000"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // One saved replica is enough (with 2 threads the third replica starts only later).
+    let ck = b.join("checkpoint");
+    let t0 = std::time::Instant::now();
+    while !ck.join("replica-0.json").exists() {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let meta = ck.join("meta.json");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    let old: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("\"format\""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_ne!(old, text, "meta.json records its format");
+    std::fs::write(&meta, old).unwrap();
+    let o = arsim(&["run", "--resume", b.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains("checkpoint format 1"), "{err}");
+    assert!(!b.join("density.csv").exists(), "no output written");
+}
+
 #[test]
 fn merged_shards_equal_one_run_and_bad_shard_sets_are_refused() {
     let tmp = tempfile::tempdir().unwrap();
