@@ -338,7 +338,7 @@ fn cell_index(x: f64, inv_dx: f64) -> usize {
     // SAFETY: `to_int_unchecked` needs `y` finite and inside `i64`. `x` is in
     // `[0, length)` (the caller checked it), `inv_dx = 1/dx` is finite and positive
     // (`WalkerParams::validate` refuses a `dx` whose `lambda = D dt / dx^2` is not finite,
-    // so `dx > 1e-162`), and `y < length / dx * (1 + 4 eps) < 2 cells`, far inside `i64`
+    // so `dx > 1e-162`), and `y < length / dx * (1 + 4 eps) < cells + 1`, far inside `i64`
     // since `cells + 1` histogram rows of 32 bytes are allocated. (A `y` that rounds up to
     // `cells` lands in the spill row; the bounds check on `bins` stays.) This saves the
     // saturation checks of `as i64`, six instructions per walker in the hottest loop.
