@@ -364,13 +364,7 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
         .iter()
         .map(|&(k, i, j)| s.point(k, i, j).map(|p| lagged::entry_json(&p)))
         .collect::<anyhow::Result<_>>()?;
-        summary["systems"][s.key] = json!({
-            "run": s.ran.json(),
-            "entries_compared": fit["entries_compared"],
-            "max_abs_z": fit["max_abs_z"],
-            "chi2_per_entry": fit["chi2_per_entry"],
-            "key_entries": key_entries,
-        });
+        summary["systems"][s.key] = lagged::system_json(&s.ran, &fit, key_entries);
     }
 
     lagged::save(out, "dynamics", &csv, &tcsv, &fig, &summary)?;

@@ -89,6 +89,22 @@ pub(super) fn agreement<'a>(points: impl Iterator<Item = &'a Point>) -> serde_js
     serde_json::json!({ "entries_compared": zs.len(), "max_abs_z": max_z, "chi2_per_entry": chi2 })
 }
 
+/// A system's summary: its run, its agreement with theory (from [`agreement`]) and the
+/// key entries.
+pub(super) fn system_json(
+    ran: &Ran,
+    fit: &serde_json::Value,
+    key_entries: Vec<serde_json::Value>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "run": ran.json(),
+        "entries_compared": fit["entries_compared"],
+        "max_abs_z": fit["max_abs_z"],
+        "chi2_per_entry": fit["chi2_per_entry"],
+        "key_entries": key_entries,
+    })
+}
+
 /// The JSON of a key entry.
 pub(super) fn entry_json(p: &Point) -> serde_json::Value {
     serde_json::json!({ "lag": p.lag, "i": p.i, "j": p.j, "measured": p.value, "error": p.err,
