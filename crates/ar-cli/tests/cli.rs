@@ -239,6 +239,29 @@ fn same_results(a: &Path, b: &Path) {
     }
 }
 
+/// Run `cfg` into `out` saving every 50000 steps; SIGKILL it once replicas `0..replicas`
+/// have each saved (or when it finishes first).
+fn kill_after_checkpoints(cfg: &Path, out: &Path, replicas: u64) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--checkpoint-every", "50000"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ck = out.join("checkpoint");
+    let t0 = std::time::Instant::now();
+    while (0..replicas).any(|r| !ck.join(format!("replica-{r}.json")).exists()) {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
 #[test]
 fn resume_after_a_kill_gives_identical_files() {
     let tmp = tempfile::tempdir().unwrap();
@@ -246,31 +269,10 @@ fn resume_after_a_kill_gives_identical_files() {
     let cfg = write_config(tmp.path(), "long.toml", &long);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     run_ok(&["run", cfg.to_str().unwrap(), "--out", a.to_str().unwrap()]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
-        .args([
-            "run",
-            cfg.to_str().unwrap(),
-            "--out",
-            b.to_str().unwrap(),
-            "--checkpoint-every",
-            "50000",
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    // Wait until every replica has saved at least once, then SIGKILL.
+    // Every replica saved at least once (if the run finishes first, the comparison below
+    // still holds).
+    kill_after_checkpoints(&cfg, &b, 3);
     let ck = b.join("checkpoint");
-    let t0 = std::time::Instant::now();
-    while (0..3).any(|r| !ck.join(format!("replica-{r}.json")).exists()) {
-        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
-        if child.try_wait().unwrap().is_some() {
-            break; // finished before we could kill it: the comparison below still holds
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
     if !b.join("density.csv").exists() {
         assert!(ck.join("meta.json").exists());
         run_ok(&["run", "--resume", b.to_str().unwrap(), "--threads", "1"]);
@@ -290,23 +292,9 @@ fn resume_refuses_a_checkpoint_of_another_format() {
     let long = BASE.replace("steps = 4000", "steps = 20000000");
     let cfg = write_config(tmp.path(), "long.toml", &long);
     let b = tmp.path().join("b");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
-        .args(["run", cfg.to_str().unwrap(), "--out", b.to_str().unwrap()])
-        .args(["--checkpoint-every", "50000"])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
     // One saved replica is enough (with 2 threads the third replica starts only later).
-    let ck = b.join("checkpoint");
-    let t0 = std::time::Instant::now();
-    while !ck.join("replica-0.json").exists() {
-        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    let meta = ck.join("meta.json");
+    kill_after_checkpoints(&cfg, &b, 1);
+    let meta = b.join("checkpoint").join("meta.json");
     let text = std::fs::read_to_string(&meta).unwrap();
     let old: String = text
         .lines()
