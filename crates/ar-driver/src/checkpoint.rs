@@ -26,6 +26,10 @@ pub struct Checkpoints {
     pub dir: PathBuf,
     /// How often to save.
     pub every: SaveEvery,
+    /// An identifier of the run (e.g. a hash of its config), recorded in every state file
+    /// and checked when it is loaded: a state saved under another identifier is refused
+    /// even where the plans agree. Empty by default.
+    pub run: String,
 }
 
 impl Checkpoints {
@@ -35,6 +39,15 @@ impl Checkpoints {
         Self {
             dir: dir.into(),
             every: SaveEvery::WallTime(Duration::from_secs(60)),
+            run: String::new(),
+        }
+    }
+
+    /// Record `run` in every state file and refuse to load those of another run.
+    pub fn with_run(self, run: impl Into<String>) -> Self {
+        Self {
+            run: run.into(),
+            ..self
         }
     }
 
@@ -74,6 +87,7 @@ impl Checkpoints {
 
 /// Write `bytes` to `path` through a temporary file in the same folder (`.NAME.tmp-PID`)
 /// and a rename, so that a reader (or a run killed mid-write) never sees a truncated file.
+/// A failed write or rename removes the temporary file.
 ///
 /// # Errors
 /// [`DriverError::Io`] naming the file that could not be written or renamed.
@@ -81,15 +95,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DriverError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|source| DriverError::Io {
-        action: "writing",
-        path: tmp.clone(),
-        source,
-    })?;
-    std::fs::rename(&tmp, path).map_err(|source| DriverError::Io {
-        action: "renaming into",
-        path: path.to_path_buf(),
-        source,
+    if let Err(source) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(DriverError::Io {
+            action: "writing",
+            path: tmp,
+            source,
+        });
+    }
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        DriverError::Io {
+            action: "renaming into",
+            path: path.to_path_buf(),
+            source,
+        }
     })
 }
 
@@ -107,6 +127,10 @@ mod tests {
         assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
         let e = write_atomic(&tmp.path().join("no/such/x"), b"").unwrap_err();
         assert!(e.to_string().starts_with("writing "), "{e}");
+        // A rename onto a folder fails: the temporary file is removed.
+        std::fs::create_dir(tmp.path().join("d")).unwrap();
+        assert!(write_atomic(&tmp.path().join("d"), b"x").is_err());
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 2);
     }
 
     #[test]

@@ -123,6 +123,19 @@ pub enum DriverError {
         /// The file.
         path: PathBuf,
     },
+    /// A checkpoint saved under another run identifier ([`Checkpoints::run`](crate::Checkpoints::run)).
+    #[error(
+        "checkpoint {} belongs to run {found:?}, not to this run {expected:?}: refusing to resume it",
+        path.display()
+    )]
+    RunMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The identifier in the file.
+        found: String,
+        /// The identifier of this run.
+        expected: String,
+    },
     /// The run stopped at an interrupt request before finishing.
     #[error("interrupted before the run finished")]
     Interrupted,

@@ -91,6 +91,9 @@ pub(crate) struct ReplicaState<S, O> {
     /// Steps done, burn-in included.
     step: u64,
     plan: PlanKey,
+    /// The run identifier of the checkpoints it was saved in (empty without one).
+    #[serde(default)]
+    run: String,
     sim: S,
     rngs: Streams,
     stats: Builtin,
@@ -131,6 +134,7 @@ where
             replica,
             step: 0,
             plan: plan.key(),
+            run: String::new(),
             stats: Builtin::new(plan, cells)?,
             observer: observer(&setup),
             sim,
@@ -143,8 +147,9 @@ where
         self.step
     }
 
-    pub(crate) fn save(&self, ck: &Checkpoints) -> Result<(), DriverError> {
-        let text = serde_json::to_string(self).map_err(|source| DriverError::Serialize {
+    pub(crate) fn save(&mut self, ck: &Checkpoints) -> Result<(), DriverError> {
+        self.run.clone_from(&ck.run);
+        let text = serde_json::to_string(&*self).map_err(|source| DriverError::Serialize {
             replica: self.replica,
             source,
         })?;
@@ -176,6 +181,13 @@ where
             Ok(s) => s,
             Err(source) => return Err(DriverError::Damaged { path, source }),
         };
+        if s.run != ck.run {
+            return Err(DriverError::RunMismatch {
+                path,
+                found: s.run,
+                expected: ck.run.clone(),
+            });
+        }
         if s.replica != replica || s.plan != plan.key() {
             return Err(DriverError::PlanMismatch { path });
         }

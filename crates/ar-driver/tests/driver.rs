@@ -281,6 +281,15 @@ fn a_checkpoint_of_another_plan_is_refused() {
     let e = other.run_observed(build(None), Trace::new).unwrap_err();
     assert!(matches!(e, DriverError::PlanMismatch { .. }), "{e}");
     assert!(e.to_string().contains("replica-"), "{e}");
+    // The same plan under another run identifier (another config) is refused too.
+    let relabelled = Driver::new(plan().with_threads(1))
+        .unwrap()
+        .with_checkpoints(Checkpoints::new(tmp.path()).with_run("other"));
+    let e = relabelled
+        .run_observed(build(None), Trace::new)
+        .unwrap_err();
+    assert!(matches!(e, DriverError::RunMismatch { .. }), "{e}");
+    assert!(e.to_string().contains("\"other\""), "{e}");
     // A damaged file is named as such.
     std::fs::write(tmp.path().join("replica-0.json"), "{").unwrap();
     let e = d.run_observed(build(None), Trace::new).unwrap_err();
