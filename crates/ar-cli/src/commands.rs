@@ -3,6 +3,7 @@
 use crate::config::{self, Config, ConfigError, System};
 use crate::output::{profile_csv, Files, Row};
 use crate::run::{self, Outcome, RunResult};
+use crate::run_dir::{Claim, RunDir};
 use crate::theory::{self, Theory};
 use anyhow::Context;
 use ar_coupling::MassBalance;
@@ -51,6 +52,10 @@ pub enum Command {
         /// Worker threads (default: all cores). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Remove the files of an earlier run in the output folder first (results, plots,
+        /// checkpoint; other files are kept).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
     },
     /// Write the exact stationary moments for a config.
     Theory {
@@ -87,9 +92,12 @@ pub enum Command {
         /// Shard folders written by `arsim run`.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
-        /// Output folder.
+        /// Output folder (not one of the shards).
         #[arg(long)]
         out: PathBuf,
+        /// Remove the files of an earlier run in the output folder first.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -108,6 +116,12 @@ pub struct Shard {
     pub steps: u64,
     /// The raw statistics (batches), mergeable.
     pub result: RunResult,
+    /// Layout of this file (`run_dir::SHARD_FORMAT`; absent, read as 0, before it).
+    #[serde(default)]
+    pub format: u32,
+    /// Digest of the other fields (`Shard::seal`), checked by `merge`.
+    #[serde(default)]
+    pub digest: String,
 }
 
 /// Run a parsed command line.
@@ -125,13 +139,16 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             steps,
             replicas,
             threads,
+            force,
         } => {
-            let (cfg, sys, opt, dir, every) = match resume {
+            let (meta, sys, opt, dir, mut owner) = match resume {
                 Some(dir) => {
+                    let owner = RunDir::claim(&dir, Claim::Resume)?;
                     let meta = Meta::load(&dir)?;
+                    crate::run_dir::verify_states(&meta, &dir)?;
                     let sys = meta.config.resolve()?;
                     let opt = meta.options(&sys, threads);
-                    (meta.config, sys, opt, dir, meta.checkpoint_every)
+                    (meta, sys, opt, dir, owner)
                 }
                 None => {
                     let config = config.expect("clap requires CONFIG without --resume");
@@ -170,7 +187,10 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         .into());
                     }
                     let dir = out.unwrap_or_else(|| default_out(&config, ""));
+                    let owner = RunDir::claim(&dir, Claim::Fresh { force })?;
+                    let replicas = [opt.replicas.start, opt.replicas.end];
                     let meta = Meta {
+                        run_id: crate::run_dir::fresh_run_id(&cfg, opt.seed, replicas, opt.steps),
                         version: env!("CARGO_PKG_VERSION").into(),
                         format: CHECKPOINT_FORMAT,
                         config: cfg.clone(),
@@ -180,11 +200,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         checkpoint_every,
                     };
                     meta.save(&dir)?;
-                    (cfg, sys, opt, dir, checkpoint_every)
+                    (meta, sys, opt, dir, owner)
                 }
             };
-            let ck = Checkpoints::new(dir.join(CHECKPOINT));
-            let ck = match every {
+            let cfg = meta.config;
+            let ck = Checkpoints::new(dir.join(CHECKPOINT)).with_run(meta.run_id);
+            let ck = match meta.checkpoint_every {
                 Some(n) => ck.every_steps(n),
                 None => ck,
             };
@@ -202,12 +223,14 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         ck_dir.display(),
                         dir.display()
                     );
+                    owner.release();
                     std::process::exit(signals.exit_code());
                 }
             };
             let files = run_files(&cfg, &sys, &opt, &res, &th)?;
-            files.write(&dir)?;
-            crate::plot::plot_run(&dir).context("drawing the plots")?;
+            owner.publish(&files, |d| {
+                crate::plot::plot_run(d).context("drawing the plots")
+            })?;
             // The results are in place: the saved states are no longer needed.
             std::fs::remove_dir_all(&ck_dir)
                 .with_context(|| format!("removing {}", ck_dir.display()))?;
@@ -225,8 +248,10 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             println!("plots written to {}", dir.display());
             Ok(())
         }
-        Command::Merge { shards, out } => {
+        Command::Merge { shards, out, force } => {
+            crate::run_dir::check_merge_folders(&shards, &out)?;
             let (shard, sys) = merge_shards(&shards)?;
+            let owner = RunDir::claim(&out, Claim::Fresh { force })?;
             let cfg = &shard.config;
             let meta = Meta {
                 version: shard.version.clone(),
@@ -236,11 +261,14 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 replicas: shard.replicas,
                 steps: shard.steps,
                 checkpoint_every: None,
+                run_id: String::new(),
             };
             let opt = meta.options(&sys, 1);
             let th = theory::exact(&sys, &opt.lags);
-            run_files(cfg, &sys, &opt, &shard.result, &th)?.write(&out)?;
-            crate::plot::plot_run(&out).context("drawing the plots")?;
+            let files = run_files(cfg, &sys, &opt, &shard.result, &th)?;
+            owner.publish(&files, |d| {
+                crate::plot::plot_run(d).context("drawing the plots")
+            })?;
             report_run(&out, &shard.result, &th);
             Ok(())
         }
@@ -269,11 +297,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
 /// The checkpoint folder inside a run's output folder.
 pub const CHECKPOINT: &str = "checkpoint";
 
-/// Layout version of the saved replica states. 4: states written by the run driver
+/// Layout version of the saved replica states. 5: `meta.json` and every replica state
+/// record the run identifier (`run_dir::run_id`); 4: states written by the run driver
 /// (`ar_driver`), which also record their run plan and a user observer; 3: one generic
 /// coupler (`Hybrid`) for both models; 2: the lattice walkers' hops-then-coins samplers and
 /// the train block without direction bits; 1: the first release.
-pub const CHECKPOINT_FORMAT: u32 = 4;
+pub const CHECKPOINT_FORMAT: u32 = 5;
 
 fn first_format() -> u32 {
     1
@@ -298,6 +327,10 @@ pub struct Meta {
     pub steps: u64,
     /// Steps between saves, if given.
     pub checkpoint_every: Option<u64>,
+    /// The run identifier (`run_dir::run_id` of the fields above), also in every replica
+    /// state.
+    #[serde(default)]
+    pub run_id: String,
 }
 
 impl Meta {
@@ -336,6 +369,7 @@ impl Meta {
                 meta.version
             )));
         }
+        crate::run_dir::verify_meta(&meta, dir)?;
         Ok(meta)
     }
 
@@ -373,7 +407,12 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
             .map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
         let s: Shard = serde_json::from_str(&text)
             .map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", p.display())))?;
+        s.verify(&p)?;
+        crate::run_dir::refuse_copies(&shards, d, &s)?;
         shards.push((d.clone(), s));
+    }
+    if shards.is_empty() {
+        return Err(ConfigError("merge: no shards given".into()));
     }
     shards.sort_by_key(|(_, s)| s.replicas[0]);
     let (d0, first) = &shards[0];
@@ -778,7 +817,10 @@ fn run_files(
         replicas: [opt.replicas.start, opt.replicas.end],
         steps: opt.steps,
         result: res.clone(),
-    };
+        format: 0,
+        digest: String::new(),
+    }
+    .seal();
     f.text("shard.json", serde_json::to_string(&shard)?);
     Ok(f)
 }

@@ -41,4 +41,5 @@ pub mod figure;
 pub mod output;
 pub mod plot;
 pub mod run;
+pub mod run_dir;
 pub mod theory;

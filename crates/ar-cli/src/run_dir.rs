@@ -1,0 +1,674 @@
+//! The run folder of `arsim run` and `arsim merge --out`: who owns it, what it may hold
+//! when a run starts, how the results arrive, and how checkpoints and shards prove what they
+//! are.
+//!
+//! - **Ownership.** [`RunDir::claim`] takes the lock file [`LOCK`], created exclusively (a
+//!   hard link of a file holding the owner's pid, so the lock never exists without its pid).
+//!   A lock whose pid is no longer running is taken over; one whose owner lives refuses the
+//!   claim. The lock is removed when the [`RunDir`] is dropped (returns, errors, panics) and
+//!   by [`RunDir::release`] before a signal exit; a killed owner leaves a stale lock that the
+//!   next claim takes over.
+//! - **A clean start.** Under the lock, the temporary files of earlier processes (staging
+//!   folders `.staging-PID`, `.NAME.tmp-PID` files here and in `checkpoint/`) are removed.
+//!   A fresh run refuses a folder holding files arsim writes (results, plots, `shard.json`,
+//!   `checkpoint/`) unless forced, and forcing removes exactly those, never other files.
+//! - **All at once.** [`RunDir::publish`] writes the whole result set into the staging
+//!   folder, then renames the files into the run folder, `summary.json` last (a folder with
+//!   a `summary.json` holds a complete set); a failure removes the staging folder and any
+//!   file already moved in.
+//! - **Identity.** A checkpoint's [`run_id`] is an FNV-1a 64-bit hash of the canonical JSON
+//!   of (format, config, seed, replicas, steps); it is stored in `meta.json` and in every
+//!   replica state, so an edited `meta.json` or a state of another run is refused before
+//!   anything runs. A shard carries a digest of its own contents and is checked against the
+//!   replica count its statistics hold. The hashes detect edits and mix-ups, not forgery.
+//!
+//! For tests, `ARSIM_FAIL_WRITE_AFTER=N` makes [`RunDir::publish`] fail with an I/O error
+//! after writing `N` result files into the staging folder. It is compiled into every build
+//! because the command-line tests run the release binary; it can only make a run fail.
+
+use crate::commands::{Meta, Shard, CHECKPOINT, CHECKPOINT_FORMAT};
+use crate::config::{Config, ConfigError};
+use crate::output::Files;
+use anyhow::Context;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// The lock file inside a run folder; it holds the owner's pid.
+pub const LOCK: &str = ".arsim.lock";
+
+/// Prefix of the staging folder (`.staging-PID`) results are written into before they are
+/// moved in.
+pub const STAGING: &str = ".staging-";
+
+/// Format of `shard.json`: 1 adds the digest and this field.
+pub const SHARD_FORMAT: u32 = 1;
+
+/// FNV-1a, 64 bits, as 16 hex digits: stable across platforms and releases.
+pub fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The identifier of a run: [`fnv1a`] of the canonical JSON (sorted keys) of its checkpoint
+/// format, config, seed, replica range and steps.
+pub fn run_id(format: u32, config: &Config, seed: u64, replicas: [u64; 2], steps: u64) -> String {
+    let canon = json!({
+        "format": format,
+        "config": config,
+        "seed": seed,
+        "replicas": replicas,
+        "steps": steps,
+    });
+    fn1(&canon)
+}
+
+fn fn1(v: &serde_json::Value) -> String {
+    fnv1a(
+        serde_json::to_string(v)
+            .expect("a JSON value serializes")
+            .as_bytes(),
+    )
+}
+
+/// How a folder is claimed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Claim {
+    /// A new run (or merge): the folder must hold no run, unless `force`.
+    Fresh {
+        /// Remove an earlier run's files first.
+        force: bool,
+    },
+    /// Continue the run whose checkpoint the folder holds.
+    Resume,
+}
+
+/// A run folder owned by this process (the lock is released on drop).
+#[derive(Debug)]
+pub struct RunDir {
+    dir: PathBuf,
+    pid: u32,
+    held: bool,
+}
+
+impl RunDir {
+    /// Create (for [`Claim::Fresh`]) and lock `dir`, remove the temporary files of earlier
+    /// processes, and check (or, forced, clear) what it holds.
+    ///
+    /// # Errors
+    /// [`ConfigError`] (one line) when another live process owns the folder, when a fresh
+    /// run finds an earlier run's files without `force`, or when a resumed folder does not
+    /// exist; I/O errors otherwise.
+    pub fn claim(dir: &Path, claim: Claim) -> anyhow::Result<Self> {
+        if claim == Claim::Resume && !dir.is_dir() {
+            return Err(ConfigError(format!(
+                "--resume {}: no such folder, no checkpoint to resume",
+                dir.display()
+            ))
+            .into());
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let me = Self {
+            dir: dir.to_path_buf(),
+            pid: std::process::id(),
+            held: false,
+        };
+        let me = me.lock()?;
+        me.sweep()?;
+        if let Claim::Fresh { force } = claim {
+            let old = run_files(dir)?;
+            if !old.is_empty() && !force {
+                let names: Vec<_> = old.iter().take(3).map(|p| file_name(p)).collect();
+                return Err(ConfigError(format!(
+                    "--out {} already holds a run ({}{}): continue it with `arsim run --resume {}`, or pass --force to remove its files first",
+                    dir.display(),
+                    names.join(", "),
+                    if old.len() > 3 { ", ..." } else { "" },
+                    dir.display()
+                ))
+                .into());
+            }
+            if !old.is_empty() {
+                for p in &old {
+                    remove(p)?;
+                }
+                eprintln!(
+                    "arsim: --force: removed {} files of an earlier run from {} (other files kept)",
+                    old.len(),
+                    dir.display()
+                );
+            }
+        }
+        Ok(me)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    fn lock_path(&self) -> PathBuf {
+        self.dir.join(LOCK)
+    }
+
+    /// Take the lock: link a file holding our pid to [`LOCK`] (the link fails if the lock
+    /// exists); a lock of a dead process is moved aside (a rename, so one taker wins) and
+    /// the link retried.
+    fn lock(mut self) -> anyhow::Result<Self> {
+        let lock = self.lock_path();
+        let mine = self.dir.join(format!("{LOCK}.{}", self.pid));
+        std::fs::write(&mine, format!("{}\n", self.pid))
+            .with_context(|| format!("writing {}", mine.display()))?;
+        let result = (|| {
+            for _ in 0..4 {
+                match std::fs::hard_link(&mine, &lock) {
+                    Ok(()) => return Ok(()),
+                    Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                    Err(e) => {
+                        return Err(
+                            anyhow::Error::new(e).context(format!("creating {}", lock.display()))
+                        )
+                    }
+                }
+                let owner = read_pid(&lock);
+                match owner {
+                    Some(pid) if pid != self.pid && !alive(pid) => {
+                        let aside = self.dir.join(format!("{LOCK}.stale-{}", self.pid));
+                        if std::fs::rename(&lock, &aside).is_ok() {
+                            // Another claimant may have replaced the stale lock between
+                            // the read and the rename: give a live one back.
+                            match read_pid(&aside) {
+                                Some(p) if p != pid && alive(p) => {
+                                    let _ = std::fs::hard_link(&aside, &lock);
+                                    let _ = std::fs::remove_file(&aside);
+                                    return Err(busy(&self.dir, p));
+                                }
+                                _ => {
+                                    let _ = std::fs::remove_file(&aside);
+                                }
+                            }
+                        }
+                    }
+                    Some(pid) => return Err(busy(&self.dir, pid)),
+                    // Just removed by its owner: try again.
+                    None if !lock.exists() => {}
+                    None => {
+                        return Err(ConfigError(format!(
+                            "{} is locked by {} without a readable pid; remove it if no arsim runs there",
+                            self.dir.display(),
+                            lock.display()
+                        ))
+                        .into())
+                    }
+                }
+            }
+            Err(busy(&self.dir, read_pid(&lock).unwrap_or(0)))
+        })();
+        let _ = std::fs::remove_file(&mine);
+        result?;
+        self.held = true;
+        Ok(self)
+    }
+
+    /// Remove the lock (if it is still ours). Also done on drop; call it before
+    /// `std::process::exit`, which runs no destructors.
+    pub fn release(&mut self) {
+        if self.held && read_pid(&self.lock_path()) == Some(self.pid) {
+            let _ = std::fs::remove_file(self.lock_path());
+        }
+        self.held = false;
+    }
+
+    /// Remove the staging folders and temporary files of earlier processes (we hold the
+    /// lock, so none of them is being written).
+    fn sweep(&self) -> anyhow::Result<()> {
+        for d in [self.dir.clone(), self.dir.join(CHECKPOINT)] {
+            let Ok(entries) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            for e in entries {
+                let p = e?.path();
+                let n = file_name(&p);
+                // `.arsim.lock.PID` / `.arsim.lock.stale-PID` of a claimant that died.
+                let stale_lock = n
+                    .strip_prefix(&format!("{LOCK}."))
+                    .map(|r| r.trim_start_matches("stale-"))
+                    .and_then(|r| r.parse::<u32>().ok())
+                    .is_some_and(|pid| pid != self.pid && !alive(pid));
+                if n.starts_with(STAGING) || is_temporary(&n) || stale_lock {
+                    remove(&p)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Write `files` into a staging folder, let `extra` add files there (the plots), then
+    /// move everything into the run folder, `summary.json` last.
+    ///
+    /// # Errors
+    /// The first write or rename that failed; the staging folder and any file already moved
+    /// in are removed before returning.
+    pub fn publish(
+        &self,
+        files: &Files,
+        extra: impl FnOnce(&Path) -> anyhow::Result<()>,
+    ) -> anyhow::Result<()> {
+        let staging = Staging(self.dir.join(format!("{STAGING}{}", self.pid)));
+        std::fs::create_dir(&staging.0)
+            .with_context(|| format!("creating {}", staging.0.display()))?;
+        let fail_after = fail_after();
+        for (i, (name, bytes)) in files.0.iter().enumerate() {
+            let p = staging.0.join(name);
+            if fail_after == Some(i) {
+                return Err(anyhow::Error::new(std::io::Error::other(
+                    "injected failure (ARSIM_FAIL_WRITE_AFTER)",
+                ))
+                .context(format!("writing {}", p.display())));
+            }
+            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+        }
+        extra(&staging.0)?;
+        let mut names = Vec::new();
+        for e in std::fs::read_dir(&staging.0)? {
+            let n = file_name(&e?.path());
+            if !is_temporary(&n) {
+                names.push(n);
+            }
+        }
+        names.sort_by_key(|n| (n == "summary.json", n.clone()));
+        let mut moved: Vec<PathBuf> = Vec::new();
+        for n in &names {
+            let to = self.dir.join(n);
+            if let Err(e) = std::fs::rename(staging.0.join(n), &to) {
+                for m in &moved {
+                    let _ = std::fs::remove_file(m);
+                }
+                return Err(
+                    anyhow::Error::new(e).context(format!("renaming into {}", to.display()))
+                );
+            }
+            moved.push(to);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        self.release();
+    }
+}
+
+/// A staging folder, removed with everything in it when dropped.
+struct Staging(PathBuf);
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn fail_after() -> Option<usize> {
+    std::env::var("ARSIM_FAIL_WRITE_AFTER").ok()?.parse().ok()
+}
+
+fn busy(dir: &Path, pid: u32) -> anyhow::Error {
+    ConfigError(format!(
+        "{} is in use by arsim process {pid} (lock {}): one run at a time per folder",
+        dir.display(),
+        dir.join(LOCK).display()
+    ))
+    .into()
+}
+
+fn read_pid(p: &Path) -> Option<u32> {
+    std::fs::read_to_string(p).ok()?.trim().parse().ok()
+}
+
+/// Whether process `pid` runs (Linux: `/proc/PID`; elsewhere every pid counts as alive, so
+/// a stale lock there must be removed by hand).
+fn alive(pid: u32) -> bool {
+    if Path::new("/proc/self").exists() {
+        Path::new(&format!("/proc/{pid}")).exists()
+    } else {
+        true
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// `.NAME.tmp-PID[.ext]`, written by [`ar_driver::write_atomic`] and the plot writer.
+fn is_temporary(n: &str) -> bool {
+    n.starts_with('.') && n.contains(".tmp-")
+}
+
+fn remove(p: &Path) -> anyhow::Result<()> {
+    let r = if p.is_dir() {
+        std::fs::remove_dir_all(p)
+    } else {
+        std::fs::remove_file(p)
+    };
+    r.with_context(|| format!("removing {}", p.display()))
+}
+
+/// Whether arsim writes a file of this name into a run folder (results, plots, shard).
+pub fn is_result_file(n: &str) -> bool {
+    if n == "summary.json" || n == "shard.json" {
+        return true;
+    }
+    let Some((stem, ext)) = n.rsplit_once('.') else {
+        return false;
+    };
+    let ours = ["density", "velocity", "structure_factor", "spectrum"]
+        .iter()
+        .any(|s| stem == *s || stem.starts_with(&format!("{s}_")));
+    ours && matches!(ext, "csv" | "npy" | "png" | "svg")
+}
+
+/// The files and folders of a run in `dir`: results, plots, `shard.json`, `checkpoint/`.
+fn run_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let p = e?.path();
+        let n = file_name(&p);
+        if (n == CHECKPOINT && p.is_dir()) || (is_result_file(&n) && p.is_file()) {
+            out.push(p);
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Check that `meta` is what its run started with: its `run_id` matches its fields.
+///
+/// # Errors
+/// [`ConfigError`] naming the folder when the identifier does not match (an edited
+/// `meta.json`).
+pub fn verify_meta(meta: &Meta, dir: &Path) -> Result<(), ConfigError> {
+    let id = run_id(
+        meta.format,
+        &meta.config,
+        meta.seed,
+        meta.replicas,
+        meta.steps,
+    );
+    if meta.run_id != id {
+        return Err(ConfigError(format!(
+            "--resume {}: checkpoint/meta.json was changed after the run started (its config, seed, replicas or steps do not match run_id {:?}); start the run again",
+            dir.display(),
+            meta.run_id
+        )));
+    }
+    if meta.replicas[0] >= meta.replicas[1] {
+        return Err(ConfigError(format!(
+            "--resume {}: checkpoint/meta.json: replicas {}..{} is empty",
+            dir.display(),
+            meta.replicas[0],
+            meta.replicas[1]
+        )));
+    }
+    Ok(())
+}
+
+/// The fields of a replica state file that say whose it is.
+#[derive(serde::Deserialize)]
+struct StateHead {
+    replica: u64,
+    #[serde(default)]
+    run: String,
+}
+
+/// Check every replica state in `dir/checkpoint` against `meta`: the file name, the
+/// replica it holds and its run identifier, before anything runs.
+///
+/// # Errors
+/// [`ConfigError`] naming the first file that is damaged, outside the replica range or of
+/// another run.
+pub fn verify_states(meta: &Meta, dir: &Path) -> anyhow::Result<()> {
+    let ck = dir.join(CHECKPOINT);
+    let range = meta.replicas[0]..meta.replicas[1];
+    for e in std::fs::read_dir(&ck).with_context(|| format!("reading {}", ck.display()))? {
+        let p = e?.path();
+        let n = file_name(&p);
+        let Some(r) = n
+            .strip_prefix("replica-")
+            .and_then(|s| s.strip_suffix(".json"))
+        else {
+            continue;
+        };
+        let bad = |why: String| -> anyhow::Error {
+            ConfigError(format!(
+                "--resume {}: {}: {why}; refusing to resume",
+                dir.display(),
+                p.display()
+            ))
+            .into()
+        };
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        let head: StateHead =
+            serde_json::from_str(&text).map_err(|e| bad(format!("damaged replica state ({e})")))?;
+        if r.parse::<u64>().ok() != Some(head.replica) {
+            return Err(bad(format!("holds replica {}", head.replica)));
+        }
+        if !range.contains(&head.replica) {
+            return Err(bad(format!(
+                "replica {} is outside the run's replicas {}..{}",
+                head.replica, range.start, range.end
+            )));
+        }
+        if head.run != meta.run_id {
+            return Err(bad(format!(
+                "saved by run {:?}, not by this run {:?}",
+                head.run, meta.run_id
+            )));
+        }
+    }
+    Ok(())
+}
+
+impl Shard {
+    /// The digest of the shard's contents (the shard with an empty digest).
+    fn content_digest(&self) -> String {
+        let mut s = self.clone();
+        s.digest = String::new();
+        fnv1a(
+            serde_json::to_string(&s)
+                .expect("a shard serializes")
+                .as_bytes(),
+        )
+    }
+
+    /// Set the format and the digest: call last, before writing.
+    pub fn seal(mut self) -> Self {
+        self.format = SHARD_FORMAT;
+        self.digest = self.content_digest();
+        self
+    }
+
+    /// Check a shard read from `path`: this arsim's version and format, its digest, and
+    /// a replica range that matches the replicas its statistics hold.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file and what does not match.
+    pub fn verify(&self, path: &Path) -> Result<(), ConfigError> {
+        let bad = |why: String| {
+            ConfigError(format!(
+                "shard {}: {why}; refusing to merge",
+                path.display()
+            ))
+        };
+        let version = env!("CARGO_PKG_VERSION");
+        if self.format != SHARD_FORMAT || self.version != version {
+            return Err(bad(format!(
+                "written by arsim {} in shard format {}, this arsim {version} merges format {SHARD_FORMAT}",
+                self.version, self.format
+            )));
+        }
+        if self.digest != self.content_digest() {
+            return Err(bad(
+                "its contents do not match its digest (the file was edited)".into(),
+            ));
+        }
+        let [a, b] = self.replicas;
+        let held = self.result.balances.len() as u64;
+        if a >= b || b - a != held {
+            return Err(bad(format!(
+                "replicas {a}..{b} but its statistics hold {held} replicas"
+            )));
+        }
+        Ok(())
+    }
+
+    /// [`fnv1a`] of the statistics alone: equal for a copy of a shard under another name or
+    /// replica range.
+    pub fn result_digest(&self) -> String {
+        fnv1a(
+            serde_json::to_string(&self.result)
+                .expect("statistics serialize")
+                .as_bytes(),
+        )
+    }
+}
+
+/// Refuse `shard` (read from `dir`) when its statistics equal those of a shard read before:
+/// a copy under another name, perhaps with an edited replica range.
+///
+/// # Errors
+/// [`ConfigError`] naming both folders.
+pub fn refuse_copies(
+    before: &[(PathBuf, Shard)],
+    dir: &Path,
+    shard: &Shard,
+) -> Result<(), ConfigError> {
+    let d = shard.result_digest();
+    match before.iter().find(|(_, s)| s.result_digest() == d) {
+        Some((other, _)) => Err(ConfigError(format!(
+            "shards {} and {} hold the same statistics (one is a copy of the other): refusing to merge",
+            other.display(),
+            dir.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// `p` made absolute with its symbolic links resolved, also where `p` itself does not exist
+/// yet (its parent is resolved).
+fn canonical(p: &Path) -> PathBuf {
+    if let Ok(c) = p.canonicalize() {
+        return c;
+    }
+    let parent = match p.parent() {
+        Some(q) if !q.as_os_str().is_empty() => q.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    match (parent.canonicalize(), p.file_name()) {
+        (Ok(c), Some(n)) => c.join(n),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// Check the folders of a merge before reading them: at least one shard, none given twice,
+/// and an output folder that is not one of them.
+///
+/// # Errors
+/// [`ConfigError`] naming the offending folder.
+pub fn check_merge_folders(shards: &[PathBuf], out: &Path) -> Result<(), ConfigError> {
+    if shards.is_empty() {
+        return Err(ConfigError(
+            "merge: no shard folders given: list at least one".into(),
+        ));
+    }
+    let out_c = canonical(out);
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for s in shards {
+        let c = canonical(s);
+        if c == out_c {
+            return Err(ConfigError(format!(
+                "merge --out {} is one of the shards: write the merge into another folder",
+                out.display()
+            )));
+        }
+        if seen.contains(&c) {
+            return Err(ConfigError(format!(
+                "merge: shard {} is given twice",
+                s.display()
+            )));
+        }
+        seen.push(c);
+    }
+    Ok(())
+}
+
+/// The run identifier a fresh run's checkpoint records.
+pub fn fresh_run_id(config: &Config, seed: u64, replicas: [u64; 2], steps: u64) -> String {
+    run_id(CHECKPOINT_FORMAT, config, seed, replicas, steps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv_is_pinned_and_result_names_are_recognized() {
+        assert_eq!(fnv1a(b""), "cbf29ce484222325");
+        assert_eq!(fnv1a(b"a"), "af63dc4c8601ec8c");
+        for n in [
+            "summary.json",
+            "shard.json",
+            "density.csv",
+            "density_cov.npy",
+            "density_lag10.csv",
+            "velocity.svg",
+            "spectrum.csv",
+            "structure_factor.csv",
+        ] {
+            assert!(is_result_file(n), "{n}");
+        }
+        for n in [
+            "notes.txt",
+            "density",
+            "densityx.csv",
+            "config.toml",
+            "my.csv",
+        ] {
+            assert!(!is_result_file(n), "{n}");
+        }
+        assert!(is_temporary(".density.csv.tmp-12"));
+        assert!(is_temporary(".density.tmp-12.png"));
+        assert!(!is_temporary("density.csv"));
+    }
+
+    #[test]
+    fn a_lock_is_exclusive_and_a_dead_owner_is_taken_over() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path().join("run");
+        let mut a = RunDir::claim(&d, Claim::Fresh { force: false }).unwrap();
+        // Same pid counts as an owner too: a second claim by this process is refused.
+        let e = RunDir::claim(&d, Claim::Fresh { force: false }).unwrap_err();
+        assert!(e.to_string().contains("in use by arsim process"), "{e}");
+        a.release();
+        assert!(!d.join(LOCK).exists());
+        // A pid that cannot be running (above the kernel's pid_max).
+        std::fs::write(d.join(LOCK), "4294967294\n").unwrap();
+        std::fs::create_dir(d.join(".staging-4294967294")).unwrap();
+        std::fs::write(d.join(".summary.json.tmp-4294967294"), "x").unwrap();
+        let b = RunDir::claim(&d, Claim::Fresh { force: false }).unwrap();
+        assert_eq!(read_pid(&d.join(LOCK)), Some(std::process::id()));
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            1,
+            "only the lock left"
+        );
+        drop(b);
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+    }
+}

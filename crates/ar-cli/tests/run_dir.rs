@@ -1,0 +1,380 @@
+//! The run folder under bad inputs and faults: stale checkpoints and files, two processes
+//! in one folder, a failed write, edited checkpoints and shards. Every refusal is one line
+//! with exit code 2 and writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BASE: &str = r#"
+[grid]
+cells = 8
+length = 1.0
+[physics]
+model = "diffusion"
+diffusion = 1.0
+left_density = 400.0
+right_density = 800.0
+[method]
+particle = "lattice-walkers"
+continuum = "stochastic"
+interface = 4
+[time]
+dt_fraction = 0.05
+steps = 4000
+burn_in = 100
+sample_every = 2
+[run]
+seed = 5
+replicas = 3
+"#;
+
+fn arsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(args)
+        .output()
+        .expect("run arsim")
+}
+
+fn run_ok(args: &[&str]) -> Output {
+    let o = arsim(args);
+    assert!(
+        o.status.success(),
+        "arsim {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// Refused with exit code 2 and one line containing `needle`, never a panic.
+fn refused(args: &[&str], needle: &str) {
+    let o = arsim(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "arsim {args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{needle:?} in {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn same_results(a: &Path, b: &Path) {
+    for f in ["density.csv", "density_cov.csv", "density_cov.npy"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+fn spawn_long(cfg: &Path, out: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args([
+            "run",
+            s(cfg),
+            "--out",
+            s(out),
+            "--checkpoint-every",
+            "50000",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+fn wait_for(p: &Path) {
+    let t0 = Instant::now();
+    while !p.exists() {
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "{} did not appear",
+            p.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// A folder holding the checkpoint of a run killed (SIGKILL) after replica 0 saved.
+fn killed_run(cfg: &Path, out: &Path) {
+    let mut child = spawn_long(cfg, out);
+    wait_for(&out.join("checkpoint").join("replica-0.json"));
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+/// A fresh run never reads a killed run's checkpoint: it is refused, and with --force the
+/// old run is removed and the results equal those of a run into an empty folder.
+#[test]
+fn a_fresh_run_refuses_a_stale_checkpoint_and_force_starts_afresh() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = write_config(
+        tmp.path(),
+        "long.toml",
+        &BASE.replace("steps = 4000", "steps = 20000000"),
+    );
+    let short = write_config(
+        tmp.path(),
+        "short.toml",
+        &BASE.replace("seed = 5", "seed = 9"),
+    );
+    let b = tmp.path().join("b");
+    killed_run(&long, &b);
+    std::fs::write(b.join("notes.txt"), "mine").unwrap();
+    refused(&["run", s(&short), "--out", s(&b)], "already holds a run");
+    assert!(!b.join("summary.json").exists());
+    let o = run_ok(&["run", s(&short), "--out", s(&b), "--force"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--force: removed"), "{err}");
+    let clean = tmp.path().join("clean");
+    run_ok(&["run", s(&short), "--out", s(&clean)]);
+    same_results(&clean, &b);
+    assert_eq!(
+        std::fs::read_to_string(b.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let mut want = names(&clean);
+    want.push("notes.txt".into());
+    want.sort();
+    assert_eq!(names(&b), want, "nothing of the killed run is left");
+}
+
+/// Reusing a folder: refused; --force removes every file of the old run (here the lag
+/// files the new config does not write), and keeps the user's files.
+#[test]
+fn force_removes_the_old_runs_files_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lags = write_config(
+        tmp.path(),
+        "lags.toml",
+        &format!("{BASE}[measure]\nlags = [1, 5]\n"),
+    );
+    let plain = write_config(tmp.path(), "plain.toml", BASE);
+    let d = tmp.path().join("d");
+    run_ok(&["run", s(&lags), "--out", s(&d)]);
+    assert!(d.join("density_lag5.csv").exists());
+    std::fs::write(d.join("density_notes.txt"), "mine").unwrap();
+    refused(&["run", s(&plain), "--out", s(&d)], "--force");
+    run_ok(&["run", s(&plain), "--out", s(&d), "--force"]);
+    let clean = tmp.path().join("clean");
+    run_ok(&["run", s(&plain), "--out", s(&clean)]);
+    let mut want = names(&clean);
+    want.push("density_notes.txt".into());
+    want.sort();
+    assert_eq!(names(&d), want, "no file of the old run is left");
+}
+
+/// While a run owns a folder, a second run, a resume and a merge into it are refused; a
+/// signal exit releases the lock, and a killed owner's lock is taken over.
+#[test]
+fn a_second_process_is_refused_while_the_owner_lives() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = write_config(
+        tmp.path(),
+        "long.toml",
+        &BASE.replace("steps = 4000", "steps = 20000000"),
+    );
+    let short = write_config(tmp.path(), "short.toml", BASE);
+    let shard = tmp.path().join("shard");
+    run_ok(&["run", s(&short), "--out", s(&shard)]);
+    let b = tmp.path().join("b");
+    let child = spawn_long(&long, &b);
+    wait_for(&b.join("checkpoint").join("replica-0.json"));
+    let pid = child.id().to_string();
+    refused(
+        &["run", s(&short), "--out", s(&b)],
+        "in use by arsim process",
+    );
+    refused(&["run", s(&short), "--out", s(&b), "--force"], &pid);
+    refused(&["run", "--resume", s(&b)], "in use by arsim process");
+    refused(&["merge", s(&shard), "--out", s(&b), "--force"], "in use");
+    assert!(b.join("checkpoint").join("meta.json").exists());
+    // SIGTERM: saves, exits 143, releases the lock.
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143));
+    assert!(
+        !b.join(".arsim.lock").exists(),
+        "lock released on a signal exit"
+    );
+    // SIGKILL leaves the lock of a dead pid: the next run takes it over.
+    let c = tmp.path().join("c");
+    killed_run(&long, &c);
+    assert!(c.join(".arsim.lock").exists());
+    run_ok(&["run", s(&short), "--out", s(&c), "--force"]);
+    assert!(!c.join(".arsim.lock").exists());
+    assert!(c.join("summary.json").exists());
+}
+
+/// A write error while the results are written leaves no result file and no temporary file;
+/// the finished states are kept, and a resume writes the complete set.
+#[test]
+fn a_failed_write_leaves_no_partial_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "ok.toml", BASE);
+    let d = tmp.path().join("d");
+    let o = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(["run", s(&cfg), "--out", s(&d)])
+        .env("ARSIM_FAIL_WRITE_AFTER", "3")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("injected failure"), "{err}");
+    assert_eq!(names(&d), ["checkpoint"], "only the saved states are left");
+    let ck = names(&d.join("checkpoint"));
+    assert!(
+        ck.iter().all(|n| !n.starts_with('.')),
+        "no temporary files: {ck:?}"
+    );
+    run_ok(&["run", "--resume", s(&d)]);
+    let clean = tmp.path().join("clean");
+    run_ok(&["run", s(&cfg), "--out", s(&clean)]);
+    same_results(&clean, &d);
+    assert_eq!(names(&d), names(&clean));
+}
+
+/// An edited `meta.json` (cells, replicas, steps, seed) is refused with one line before
+/// anything runs, also when its run identifier is recomputed (the states then do not match).
+#[test]
+fn an_edited_checkpoint_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = write_config(
+        tmp.path(),
+        "long.toml",
+        &BASE.replace("steps = 4000", "steps = 20000000"),
+    );
+    let b = tmp.path().join("b");
+    killed_run(&long, &b);
+    let meta = b.join("checkpoint").join("meta.json");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    let orig: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = orig.clone();
+        f(&mut v);
+        std::fs::write(&meta, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    };
+    let edits: [(&str, &dyn Fn(&mut serde_json::Value)); 5] = [
+        ("cells", &|v| v["config"]["grid"]["cells"] = 9.into()),
+        ("replicas", &|v| v["replicas"] = serde_json::json!([0, 2])),
+        ("reversed", &|v| v["replicas"] = serde_json::json!([3, 0])),
+        ("steps", &|v| v["steps"] = 10.into()),
+        ("seed", &|v| v["seed"] = 6.into()),
+    ];
+    for (what, f) in edits {
+        edit(f);
+        eprintln!("edit: {what}");
+        refused(&["run", "--resume", s(&b)], "meta.json was changed");
+    }
+    // The identifier recomputed for the edited seed: the replica states say otherwise.
+    edit(&|v| {
+        v["seed"] = 6.into();
+        let m: ar_cli::commands::Meta = serde_json::from_value(v.clone()).unwrap();
+        v["run_id"] = ar_cli::run_dir::fresh_run_id(&m.config, 6, m.replicas, m.steps).into();
+    });
+    refused(&["run", "--resume", s(&b)], "saved by run");
+    // A replica state outside the range.
+    std::fs::write(&meta, &text).unwrap();
+    let r0 = b.join("checkpoint").join("replica-0.json");
+    std::fs::copy(&r0, b.join("checkpoint").join("replica-7.json")).unwrap();
+    refused(&["run", "--resume", s(&b)], "holds replica 0");
+    assert!(!b.join("summary.json").exists(), "nothing written");
+}
+
+fn edit_shard(dir: &Path, f: impl FnOnce(&mut ar_cli::commands::Shard)) {
+    let p = dir.join("shard.json");
+    let mut sh: ar_cli::commands::Shard =
+        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    f(&mut sh);
+    std::fs::write(&p, serde_json::to_string(&sh.seal()).unwrap()).unwrap();
+}
+
+/// `merge` refuses an edited shard, a range that does not match its statistics, a
+/// relabelled copy, another version, a shard given twice and an output that is an input.
+#[test]
+fn tampered_and_self_overwriting_merges_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "ok.toml", BASE);
+    let d = |n: &str| tmp.path().join(n);
+    run_ok(&["run", s(&cfg), "--out", s(&d("s0")), "--replicas", "0..1"]);
+    run_ok(&["run", s(&cfg), "--out", s(&d("s1")), "--replicas", "1..3"]);
+    let (s0, s1, x) = (d("s0"), d("s1"), d("x"));
+    // The output is an input (also spelled differently).
+    refused(
+        &["merge", s(&s0), s(&s1), "--out", s(&s1)],
+        "is one of the shards",
+    );
+    let alias = s1.join("..").join("s1");
+    refused(
+        &["merge", s(&s0), s(&s1), "--out", s(&alias)],
+        "is one of the shards",
+    );
+    refused(&["merge", s(&s0), s(&s0), "--out", s(&x)], "given twice");
+    // An edited range without a new digest.
+    let p = s1.join("shard.json");
+    let good = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(
+        &p,
+        good.replacen("\"replicas\":[1,3]", "\"replicas\":[1,4]", 1),
+    )
+    .unwrap();
+    refused(&["merge", s(&s0), s(&s1), "--out", s(&x)], "was edited");
+    // ... and with one: the statistics hold 2 replicas.
+    std::fs::write(&p, &good).unwrap();
+    edit_shard(&s1, |sh| sh.replicas = [1, 2]);
+    refused(
+        &["merge", s(&s0), s(&s1), "--out", s(&x)],
+        "hold 2 replicas",
+    );
+    std::fs::write(&p, &good).unwrap();
+    // A relabelled copy of s0 standing in for replica 1.
+    let copy = d("copy");
+    std::fs::create_dir(&copy).unwrap();
+    std::fs::copy(s0.join("shard.json"), copy.join("shard.json")).unwrap();
+    edit_shard(&copy, |sh| sh.replicas = [1, 2]);
+    refused(
+        &["merge", s(&s0), s(&copy), "--out", s(&x)],
+        "same statistics",
+    );
+    // Another version.
+    edit_shard(&copy, |sh| {
+        sh.replicas = [0, 1];
+        sh.version = "0.0.0".into();
+    });
+    refused(&["merge", s(&copy), "--out", s(&x)], "arsim 0.0.0");
+    assert!(!x.exists(), "no output from a refused merge");
+    // A good merge, then one into its folder again needs --force.
+    run_ok(&["merge", s(&s0), s(&s1), "--out", s(&x)]);
+    refused(
+        &["merge", s(&s0), s(&s1), "--out", s(&x)],
+        "already holds a run",
+    );
+    run_ok(&["merge", s(&s0), s(&s1), "--out", s(&x), "--force"]);
+    assert!(
+        names(&x).iter().all(|n| !n.starts_with('.')),
+        "{:?}",
+        names(&x)
+    );
+}
