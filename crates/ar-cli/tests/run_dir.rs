@@ -276,7 +276,8 @@ fn an_edited_checkpoint_is_refused() {
         f(&mut v);
         std::fs::write(&meta, serde_json::to_string_pretty(&v).unwrap()).unwrap();
     };
-    let edits: [(&str, &dyn Fn(&mut serde_json::Value)); 5] = [
+    type Edit<'a> = &'a dyn Fn(&mut serde_json::Value);
+    let edits: [(&str, Edit); 5] = [
         ("cells", &|v| v["config"]["grid"]["cells"] = 9.into()),
         ("replicas", &|v| v["replicas"] = serde_json::json!([0, 2])),
         ("reversed", &|v| v["replicas"] = serde_json::json!([3, 0])),
