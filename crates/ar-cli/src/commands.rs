@@ -4,7 +4,7 @@ use crate::config::{self, Config, ConfigError, System};
 use crate::output::{profile_csv, Files, Row};
 use crate::run::{self, Outcome, RunResult};
 use crate::run_dir::{Claim, RunDir};
-use crate::theory::{self, Theory};
+use crate::theory::{self, Moments, TheoryError};
 use anyhow::Context;
 use ar_coupling::MassBalance;
 use ar_driver::{Checkpoints, Plan, Spectrum};
@@ -153,39 +153,22 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 None => {
                     let config = config.expect("clap requires CONFIG without --resume");
                     let (cfg, sys) = load(&config)?;
-                    let range = match replicas {
-                        Some(r) => parse_replicas(&r)?,
-                        None => 0..cfg.run.replicas,
-                    };
-                    if steps == Some(0) {
-                        return Err(ConfigError("--steps 0 must be at least 1".into()).into());
-                    }
+                    let replicas = replicas.as_deref().map(parse_replicas).transpose()?;
                     if checkpoint_every == Some(0) {
                         return Err(
                             ConfigError("--checkpoint-every 0 must be at least 1".into()).into(),
                         );
                     }
-                    let opt = Plan {
-                        seed: seed.unwrap_or(cfg.run.seed),
-                        replicas: range,
-                        threads,
-                        steps: steps.unwrap_or(cfg.time.steps),
-                        burn_in: cfg.time.burn_in,
-                        sample_every: cfg.time.sample_every,
-                        batches: run::BATCHES,
-                        lags: cfg.measure.lags.clone(),
-                        spectrum: cfg
-                            .measure
-                            .spectrum(sys.cells(), steps.unwrap_or(cfg.time.steps))?,
-                        velocities: run::has_velocities(&sys),
-                    };
-                    if opt.steps / opt.sample_every < 2 {
-                        return Err(ConfigError(format!(
-                            "time.steps = {} with sample_every = {} gives fewer than 2 samples",
-                            opt.steps, opt.sample_every
-                        ))
-                        .into());
-                    }
+                    let opt = run_plan(
+                        &cfg,
+                        &sys,
+                        &RunOverrides {
+                            seed,
+                            steps,
+                            replicas,
+                            threads,
+                        },
+                    )?;
                     let dir = out.unwrap_or_else(|| default_out(&config, ""));
                     let owner = RunDir::claim(&dir, Claim::Fresh { force })?;
                     let replicas = [opt.replicas.start, opt.replicas.end];
@@ -214,7 +197,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             // we stop cleanly with 130 or 143.
             let signals =
                 run::Signals::install().context("installing the SIGINT/SIGTERM handlers")?;
-            let th = theory::exact(&sys, &opt.lags);
+            let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
             let res = match run::run_with(&sys, &opt, Some(ck), Some(signals.flag.clone()))? {
                 Outcome::Done(res) => res,
                 Outcome::Interrupted => {
@@ -253,18 +236,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let (shard, sys) = merge_shards(&shards)?;
             let owner = RunDir::claim(&out, Claim::Fresh { force })?;
             let cfg = &shard.config;
-            let meta = Meta {
-                version: shard.version.clone(),
-                format: CHECKPOINT_FORMAT,
-                config: cfg.clone(),
-                seed: shard.seed,
-                replicas: shard.replicas,
-                steps: shard.steps,
-                checkpoint_every: None,
-                run_id: String::new(),
-            };
-            let opt = meta.options(&sys, 1);
-            let th = theory::exact(&sys, &opt.lags);
+            let opt = Meta::of_shard(&shard).options(&sys, 1);
+            let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
             let files = run_files(cfg, &sys, &opt, &shard.result, &th)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
@@ -274,7 +247,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Theory { config, out } => {
             let (cfg, sys) = load(&config)?;
-            let th = theory::exact(&sys, &cfg.measure.lags)
+            let spectrum = cfg
+                .measure
+                .spectrum(sys.cells(), cfg.time.steps)
+                .ok()
+                .flatten();
+            let th = theory::exact_with(&sys, &cfg.measure.lags, spectrum.as_ref())
                 .map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
             let dir = out.unwrap_or_else(|| default_out(&config, "-theory"));
             theory_files(&cfg, &sys, &th)?.write(&dir)?;
@@ -373,7 +351,23 @@ impl Meta {
         Ok(meta)
     }
 
-    fn options(&self, sys: &System, threads: usize) -> Plan {
+    /// What a merged shard was run with (no checkpoints).
+    pub fn of_shard(shard: &Shard) -> Self {
+        Meta {
+            version: shard.version.clone(),
+            format: CHECKPOINT_FORMAT,
+            config: shard.config.clone(),
+            seed: shard.seed,
+            replicas: shard.replicas,
+            steps: shard.steps,
+            checkpoint_every: None,
+            run_id: String::new(),
+        }
+    }
+
+    /// The run plan it records for `sys` (its resolved config), with `threads` worker
+    /// threads.
+    pub fn options(&self, sys: &System, threads: usize) -> Plan {
         Plan {
             seed: self.seed,
             replicas: self.replicas[0]..self.replicas[1],
@@ -405,12 +399,30 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
         let p = d.join("shard.json");
         let text = std::fs::read_to_string(&p)
             .map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
-        let s: Shard = serde_json::from_str(&text)
-            .map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", p.display())))?;
-        s.verify(&p)?;
+        let s = parse_shard(&p, &text)?;
         crate::run_dir::refuse_copies(&shards, d, &s)?;
         shards.push((d.clone(), s));
     }
+    merge_shard_set(shards)
+}
+
+/// Parse and check the text of a `shard.json` (`name` says where it came from in the
+/// error): its version, format and digest ([`Shard::verify`]).
+///
+/// # Errors
+/// [`ConfigError`] if it is not a shard file or fails its checks.
+pub fn parse_shard(name: &Path, text: &str) -> Result<Shard, ConfigError> {
+    let s: Shard = serde_json::from_str(text)
+        .map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", name.display())))?;
+    s.verify(name)?;
+    Ok(s)
+}
+
+/// Merge named shards in replica order (what `arsim merge` does once it has read them).
+///
+/// # Errors
+/// As [`merge_shards`], and for an empty list.
+pub fn merge_shard_set(mut shards: Vec<(PathBuf, Shard)>) -> Result<(Shard, System), ConfigError> {
     if shards.is_empty() {
         return Err(ConfigError("merge: no shards given".into()));
     }
@@ -491,9 +503,101 @@ pub fn parse_replicas(s: &str) -> Result<Range<u64>, ConfigError> {
     Ok(r)
 }
 
+/// What `arsim run` takes from its command line over the config's own values.
+#[derive(Debug, Clone, Default)]
+pub struct RunOverrides {
+    /// `--seed` (default `run.seed`).
+    pub seed: Option<u64>,
+    /// `--steps` (default `time.steps`).
+    pub steps: Option<u64>,
+    /// `--replicas` (default `0..run.replicas`).
+    pub replicas: Option<Range<u64>>,
+    /// `--threads` (0: all cores).
+    pub threads: usize,
+}
+
+/// The plan of a run of `cfg` (resolved into `sys`) with the command line's overrides.
+///
+/// # Errors
+/// [`ConfigError`] for `--steps 0`, a spectrum layout that does not fit the steps, or fewer
+/// than 2 samples.
+pub fn run_plan(cfg: &Config, sys: &System, over: &RunOverrides) -> Result<Plan, ConfigError> {
+    if over.steps == Some(0) {
+        return Err(ConfigError("--steps 0 must be at least 1".into()));
+    }
+    let steps = over.steps.unwrap_or(cfg.time.steps);
+    let plan = Plan::default()
+        .with_seed(over.seed.unwrap_or(cfg.run.seed))
+        .with_replicas(over.replicas.clone().unwrap_or(0..cfg.run.replicas))
+        .with_threads(over.threads)
+        .with_steps(steps)
+        .with_burn_in(cfg.time.burn_in)
+        .with_sample_every(cfg.time.sample_every)
+        .with_batches(run::BATCHES)
+        .with_lags(cfg.measure.lags.clone())
+        .with_spectrum(cfg.measure.spectrum(sys.cells(), steps)?)
+        .with_velocities(run::has_velocities(sys));
+    if plan.steps / plan.sample_every < 2 {
+        return Err(ConfigError(format!(
+            "time.steps = {} with sample_every = {} gives fewer than 2 samples",
+            plan.steps, plan.sample_every
+        )));
+    }
+    Ok(plan)
+}
+
+/// The derived numbers of a config that `arsim check` prints.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CheckNumbers {
+    /// Cell width (1 for the train model).
+    pub dx: f64,
+    /// Particle time step.
+    pub dt: f64,
+    /// Continuum time step (`substeps * dt`).
+    pub continuum_dt: f64,
+    /// Largest stable particle step: the explicit bound `dx^2 / (2 D)` (diffusion), `tau`
+    /// (trains).
+    pub dt_max: f64,
+    /// `D dt / dx^2` of the particle step (`D = 1/(2 tau)` for trains).
+    pub lambda: f64,
+    /// `D dt / dx^2` of the continuum step (diffusion).
+    pub continuum_lambda: Option<f64>,
+    /// Expected walkers per cell at the left and right reservoirs (diffusion).
+    pub expected_walkers: Option<[f64; 2]>,
+    /// Expected jump events per particle step per train (trains).
+    pub expected_jumps: Option<f64>,
+}
+
+/// The numbers of [`check_text`].
+pub fn check_numbers(sys: &System) -> CheckNumbers {
+    match sys {
+        System::Diffusion(d) => CheckNumbers {
+            dx: d.grid.dx(),
+            dt: d.dt,
+            continuum_dt: d.continuum_dt(),
+            dt_max: d.grid.dt_max(d.diffusion),
+            lambda: d.lambda(),
+            continuum_lambda: Some(d.grid.lambda(d.diffusion, d.continuum_dt())),
+            expected_walkers: Some([d.left_density * d.grid.dx(), d.right_density * d.grid.dx()]),
+            expected_jumps: None,
+        },
+        System::Train(t) => CheckNumbers {
+            dx: 1.0,
+            dt: t.dt,
+            continuum_dt: t.continuum_dt(),
+            dt_max: t.dt_max(),
+            lambda: t.dt * t.rate(),
+            continuum_lambda: None,
+            expected_walkers: None,
+            expected_jumps: Some(t.dt / t.tau * 0.5 * (t.left.passengers + t.right.passengers)),
+        },
+    }
+}
+
 /// The text `arsim check` prints.
 pub fn check_text(sys: &System) -> String {
     let l = sys.layout();
+    let n = check_numbers(sys);
     let mut s = String::new();
     let region = if l.particle_cells.is_empty() {
         "none".to_string()
@@ -504,50 +608,44 @@ pub fn check_text(sys: &System) -> String {
             l.particle_cells.end
         )
     };
+    let dt_line = format!(
+        "dt         {} (particle step); continuum step {}\n",
+        n.dt, n.continuum_dt
+    );
     match sys {
         System::Diffusion(d) => {
-            let dt_max = d.grid.dt_max(d.diffusion);
             s += &format!(
                 "model      diffusion, {} cells, length {}\n",
                 d.grid.cells, d.grid.length
             );
-            s += &format!("dx         {}\n", d.grid.dx());
+            s += &format!("dx         {}\n", n.dx);
+            s += &dt_line;
             s += &format!(
-                "dt         {} (particle step); continuum step {}\n",
-                d.dt,
-                d.continuum_dt()
+                "dt_max     {} (explicit stability, lambda = 1/2)\n",
+                n.dt_max
             );
-            s += &format!("dt_max     {dt_max} (explicit stability, lambda = 1/2)\n");
             s += &format!(
                 "lambda     {} (continuum {})\n",
-                d.lambda(),
-                d.grid.lambda(d.diffusion, d.continuum_dt())
+                n.lambda,
+                n.continuum_lambda.unwrap_or(f64::NAN)
             );
+            let [left, right] = n.expected_walkers.unwrap_or([f64::NAN; 2]);
             s += &format!(
-                "expected   {} walkers per cell at the left reservoir, {} at the right\n",
-                d.left_density * d.grid.dx(),
-                d.right_density * d.grid.dx()
+                "expected   {left} walkers per cell at the left reservoir, {right} at the right\n"
             );
         }
         System::Train(t) => {
             s += &format!("model      train, {} trains (dx = 1)\n", t.trains);
-            s += &format!(
-                "dt         {} (particle step); continuum step {}\n",
-                t.dt,
-                t.continuum_dt()
-            );
-            s += &format!("dt_max     {} (= tau)\n", t.dt_max());
-            s += &format!(
-                "lambda     {} (D dt/dx^2 with D = 1/(2 tau))\n",
-                t.dt * t.rate()
-            );
+            s += &dt_line;
+            s += &format!("dt_max     {} (= tau)\n", n.dt_max);
+            s += &format!("lambda     {} (D dt/dx^2 with D = 1/(2 tau))\n", n.lambda);
             s += &format!(
                 "platforms  {} passengers at v = {} | {} passengers at v = {}\n",
                 t.left.passengers, t.left.velocity, t.right.passengers, t.right.velocity
             );
             s += &format!(
                 "expected   {:.1} jump events per particle step per train\n",
-                t.dt / t.tau * 0.5 * (t.left.passengers + t.right.passengers)
+                n.expected_jumps.unwrap_or(f64::NAN)
             );
         }
     }
@@ -567,7 +665,8 @@ pub fn check_text(sys: &System) -> String {
     s
 }
 
-fn regions(sys: &System) -> Vec<&'static str> {
+/// The `region` column: `particle` or `continuum` per cell.
+pub fn regions(sys: &System) -> Vec<&'static str> {
     let r = &sys.layout().particle_cells;
     (0..sys.cells())
         .map(|i| {
@@ -580,12 +679,16 @@ fn regions(sys: &System) -> Vec<&'static str> {
         .collect()
 }
 
-fn centres(sys: &System) -> Vec<f64> {
+/// The `x` column: cell centres.
+pub fn centres(sys: &System) -> Vec<f64> {
     let dx = sys.dx();
     (0..sys.cells()).map(|i| (i as f64 + 0.5) * dx).collect()
 }
 
-fn rows_from_stats(
+/// The rows of a run's profile file: per cell the mean and variance with their batch-means
+/// errors (`NaN` with fewer than two batches) and, given the theory's mean and row-major
+/// covariance, the theory mean and variance.
+pub fn rows_from_stats(
     stats: &ar_core::stats::CovarianceStats,
     theory: Option<(&[f64], &[f64])>,
 ) -> Vec<Row> {
@@ -598,6 +701,17 @@ fn rows_from_stats(
             theory: theory.map(|(mu, c)| (mu[i], c[i * m + i])),
         })
         .collect()
+}
+
+/// The rows of a run's `density.csv` and (train model) `velocity.csv`, with the theory
+/// columns where `theory` has them.
+pub fn profile_rows(res: &RunResult, theory: Option<&Moments>) -> (Vec<Row>, Option<Vec<Row>>) {
+    let drows = rows_from_stats(&res.density, theory.map(|t| (&t.mean[..], &t.cov[..])));
+    let vrows = res.velocity.as_ref().map(|v| {
+        let vt = theory.and_then(|t| t.velocity.as_ref().map(|v| (&v.mean[..], &v.cov[..])));
+        rows_from_stats(v, vt)
+    });
+    (drows, vrows)
 }
 
 /// Largest |z| of the means and of the variances against theory.
@@ -647,21 +761,17 @@ fn balance_json(b: &[MassBalance]) -> serde_json::Value {
     })
 }
 
-fn cov_of(stats: &ar_core::stats::CovarianceStats) -> Vec<f64> {
+/// The measured covariance of all samples, row-major.
+pub fn cov_of(stats: &ar_core::stats::CovarianceStats) -> Vec<f64> {
     stats.total().covariance()
 }
 
 /// `structure_factor.csv` of a run: `k,S,S_err[,theory_S]`, `S(k) = phi_k^T C phi_k` on the
-/// Dirichlet sine modes (`k = 1..=M`), the error by batch means over batch covariances.
+/// Dirichlet sine modes (`k = 1..=M`), the error by batch means over batch covariances
+/// ([`theory::measured_structure_factor`]).
 fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<&[f64]>) -> String {
     let m = stats.dim();
-    let total = stats.total();
-    let sf = |b: &ar_core::stats::Moments, k: usize| -> f64 {
-        let phi = ar_theory::sine_mode(m, k);
-        (0..m)
-            .map(|i| phi[i] * (0..m).map(|j| b.cov(i, j) * phi[j]).sum::<f64>())
-            .sum()
-    };
+    let (value, err) = theory::measured_structure_factor(stats);
     let theory = theory.filter(|t| t.len() == m);
     let mut s = String::from("k,S,S_err");
     if theory.is_some() {
@@ -669,33 +779,13 @@ fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<
     }
     s.push('\n');
     for k in 1..=m {
-        s.push_str(&format!(
-            "{k},{},{}",
-            sf(&total, k),
-            stats.batch_error(|b| sf(b, k))
-        ));
+        s.push_str(&format!("{k},{},{}", value[k - 1], err[k - 1]));
         if let Some(t) = theory {
             s.push_str(&format!(",{}", t[k - 1]));
         }
         s.push('\n');
     }
     s
-}
-
-/// Expected periodograms of the layout, where the system has a one-step map (diffusion):
-/// keyed like the measured ones, mode-major.
-fn spectrum_theory(sys: &System, layout: &Spectrum) -> Option<Vec<f64>> {
-    let System::Diffusion(d) = sys else {
-        return None;
-    };
-    let st = ar_theory::diffusion::diffusion(d).ok()?;
-    let mut out = Vec::new();
-    for &k in &layout.modes {
-        for &m in &layout.frequencies {
-            out.push(st.expected_periodogram(k, m, layout.segment).ok()?);
-        }
-    }
-    Some(out)
 }
 
 /// `spectrum.csv`: `mode,m,omega,S[,S_err][,theory_S]` — the averaged periodogram of each sine
@@ -740,43 +830,27 @@ fn run_files(
     sys: &System,
     opt: &Plan,
     res: &RunResult,
-    th: &Result<Theory, String>,
+    th: &Result<Moments, TheoryError>,
 ) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
     let reg = regions(sys);
     let mut f = Files::default();
     let t = th.as_ref().ok();
-    let drows = rows_from_stats(
-        &res.density,
-        t.map(|t| (&t.density_mean[..], &t.density_cov[..])),
-    );
+    let (drows, vrows) = profile_rows(res, t);
     f.text("density.csv", profile_csv(&x, &reg, &drows, true));
     f.matrix("density_cov", m, &cov_of(&res.density))?;
-    let mut agreement = json!({ "density": { "max_abs_z_mean": max_z(&drows).0, "max_abs_z_var": max_z(&drows).1 } });
-    if let Some(v) = &res.velocity {
-        let vt = t.and_then(|t| {
-            Some((
-                &t.velocity_mean.as_ref()?[..],
-                &t.velocity_cov.as_ref()?[..],
-            ))
-        });
-        let vrows = rows_from_stats(v, vt);
-        f.text("velocity.csv", profile_csv(&x, &reg, &vrows, true));
+    if let (Some(v), Some(vrows)) = (&res.velocity, &vrows) {
+        f.text("velocity.csv", profile_csv(&x, &reg, vrows, true));
         f.matrix("velocity_cov", m, &cov_of(v))?;
-        agreement["velocity"] =
-            json!({ "max_abs_z_mean": max_z(&vrows).0, "max_abs_z_var": max_z(&vrows).1 });
     }
     f.text(
         "structure_factor.csv",
         structure_factor_csv(&res.density, t.map(|t| &t.structure_factor[..])),
     );
     if let (Some(layout), Some(sp)) = (&opt.spectrum, &res.spectrum) {
-        let th = spectrum_theory(sys, layout);
-        f.text(
-            "spectrum.csv",
-            spectrum_csv(layout, Some(sp), th.as_deref()),
-        );
+        let th = t.and_then(|t| t.spectrum.as_deref());
+        f.text("spectrum.csv", spectrum_csv(layout, Some(sp), th));
     }
     if let Some((d, v)) = &res.lagged {
         for (l, k) in d.lags().iter().enumerate() {
@@ -786,31 +860,18 @@ fn run_files(
             }
         }
     }
-    let samples = res.density.count();
-    let summary = json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "command": "run",
-        "config": cfg,
-        "system": sys,
-        "seed": opt.seed,
-        "replicas": [opt.replicas.start, opt.replicas.end],
-        "steps": opt.steps,
-        "burn_in": opt.burn_in,
-        "sample_every": opt.sample_every,
-        "samples": samples,
-        "batches": res.density.batches().len(),
-        "wall_seconds": res.wall_seconds,
-        "mass_balance": balance_json(&res.balances),
-        "negative_density_events": res.negative_events,
-        "invalid_velocity_samples": res.invalid_samples,
-        "theory": theory_json(th),
-        "agreement_with_theory": if t.is_some() { agreement } else { serde_json::Value::Null },
-    });
+    let summary = run_summary(cfg, sys, opt, res, th, agreement(&drows, vrows.as_deref()));
     f.text(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
     );
-    let shard = Shard {
+    f.text("shard.json", serde_json::to_string(&shard(cfg, opt, res))?);
+    Ok(f)
+}
+
+/// The mergeable record of a run (`shard.json`).
+pub fn shard(cfg: &Config, opt: &Plan, res: &RunResult) -> Shard {
+    Shard {
         version: env!("CARGO_PKG_VERSION").into(),
         config: cfg.clone(),
         seed: opt.seed,
@@ -820,66 +881,115 @@ fn run_files(
         format: 0,
         digest: String::new(),
     }
-    .seal();
-    f.text("shard.json", serde_json::to_string(&shard)?);
-    Ok(f)
+    .seal()
 }
 
-fn theory_json(th: &Result<Theory, String>) -> serde_json::Value {
+/// `agreement_with_theory` of a run's summary: the largest |z| of the means and variances
+/// of the density rows (and of the velocity rows of the train model).
+pub fn agreement(drows: &[Row], vrows: Option<&[Row]>) -> serde_json::Value {
+    let mut a =
+        json!({ "density": { "max_abs_z_mean": max_z(drows).0, "max_abs_z_var": max_z(drows).1 } });
+    if let Some(v) = vrows {
+        a["velocity"] = json!({ "max_abs_z_mean": max_z(v).0, "max_abs_z_var": max_z(v).1 });
+    }
+    a
+}
+
+/// The `summary.json` of a run, given its [`agreement`] with theory.
+pub fn run_summary(
+    cfg: &Config,
+    sys: &System,
+    opt: &Plan,
+    res: &RunResult,
+    th: &Result<Moments, TheoryError>,
+    agreement: serde_json::Value,
+) -> serde_json::Value {
+    json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": "run",
+        "config": cfg,
+        "system": sys,
+        "seed": opt.seed,
+        "replicas": [opt.replicas.start, opt.replicas.end],
+        "steps": opt.steps,
+        "burn_in": opt.burn_in,
+        "sample_every": opt.sample_every,
+        "samples": res.density.count(),
+        "batches": res.density.batches().len(),
+        "wall_seconds": res.wall_seconds,
+        "mass_balance": balance_json(&res.balances),
+        "negative_density_events": res.negative_events,
+        "invalid_velocity_samples": res.invalid_samples,
+        "theory": theory_json(th.as_ref()),
+        "agreement_with_theory": if th.is_ok() { agreement } else { serde_json::Value::Null },
+    })
+}
+
+fn theory_json(th: Result<&Moments, &TheoryError>) -> serde_json::Value {
     match th {
         Ok(t) => {
-            json!({ "available": true, "solver": t.solver, "relative_residual": t.residual, "note": t.note })
+            json!({ "available": true, "solver": t.solver.to_string(), "relative_residual": t.residual, "note": t.kind.to_string() })
         }
-        Err(reason) => json!({ "available": false, "reason": reason }),
+        Err(reason) => json!({ "available": false, "reason": reason.to_string() }),
     }
 }
 
-fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files> {
+/// The rows of a theory profile file: the mean and the diagonal of the row-major `m x m`
+/// covariance `c`, no errors.
+pub fn theory_rows(m: usize, mu: &[f64], c: &[f64]) -> Vec<Row> {
+    (0..m)
+        .map(|i| Row {
+            mean: (mu[i], f64::NAN),
+            var: (c[i * m + i], f64::NAN),
+            theory: None,
+        })
+        .collect()
+}
+
+/// The `summary.json` of `arsim theory`.
+pub fn theory_summary(cfg: &Config, sys: &System, th: &Moments) -> serde_json::Value {
+    json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": "theory",
+        "config": cfg,
+        "system": sys,
+        "theory": theory_json(Ok(th)),
+    })
+}
+
+fn theory_files(cfg: &Config, sys: &System, th: &Moments) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
     let reg = regions(sys);
     let mut f = Files::default();
-    let rows = |mu: &[f64], c: &[f64]| -> Vec<Row> {
-        (0..m)
-            .map(|i| Row {
-                mean: (mu[i], f64::NAN),
-                var: (c[i * m + i], f64::NAN),
-                theory: None,
-            })
-            .collect()
-    };
+    let rows = |mu: &[f64], c: &[f64]| theory_rows(m, mu, c);
     f.text(
         "density.csv",
-        profile_csv(&x, &reg, &rows(&th.density_mean, &th.density_cov), false),
+        profile_csv(&x, &reg, &rows(&th.mean, &th.cov), false),
     );
-    f.matrix("density_cov", m, &th.density_cov)?;
-    if let (Some(vm), Some(vc)) = (&th.velocity_mean, &th.velocity_cov) {
-        f.text("velocity.csv", profile_csv(&x, &reg, &rows(vm, vc), false));
-        f.matrix("velocity_cov", m, vc)?;
+    f.matrix("density_cov", m, &th.cov)?;
+    if let Some(v) = &th.velocity {
+        f.text(
+            "velocity.csv",
+            profile_csv(&x, &reg, &rows(&v.mean, &v.cov), false),
+        );
+        f.matrix("velocity_cov", m, &v.cov)?;
     }
     let mut sf = String::from("k,S\n");
     for (k, v) in th.structure_factor.iter().enumerate() {
         sf.push_str(&format!("{},{v}\n", k + 1));
     }
     f.text("structure_factor.csv", sf);
-    if let Ok(Some(layout)) = cfg.measure.spectrum(m, cfg.time.steps) {
-        if let Some(t) = spectrum_theory(sys, &layout) {
-            f.text("spectrum.csv", spectrum_csv(&layout, None, Some(&t)));
+    if let (Ok(Some(layout)), Some(t)) = (cfg.measure.spectrum(m, cfg.time.steps), &th.spectrum) {
+        f.text("spectrum.csv", spectrum_csv(&layout, None, Some(t)));
+    }
+    for l in &th.lags {
+        f.matrix(&format!("density_lag{}", l.k), m, &l.density)?;
+        if let Some(v) = &l.velocity {
+            f.matrix(&format!("velocity_lag{}", l.k), m, v)?;
         }
     }
-    for (k, d, v) in &th.lags {
-        f.matrix(&format!("density_lag{k}"), m, d)?;
-        if let Some(v) = v {
-            f.matrix(&format!("velocity_lag{k}"), m, v)?;
-        }
-    }
-    let summary = json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "command": "theory",
-        "config": cfg,
-        "system": sys,
-        "theory": theory_json(&Ok(th.clone())),
-    });
+    let summary = theory_summary(cfg, sys, th);
     f.text(
         "summary.json",
         serde_json::to_string_pretty(&summary).context("summary")? + "\n",
@@ -887,7 +997,7 @@ fn theory_files(cfg: &Config, sys: &System, th: &Theory) -> anyhow::Result<Files
     Ok(f)
 }
 
-fn report_run(dir: &Path, res: &RunResult, th: &Result<Theory, String>) {
+fn report_run(dir: &Path, res: &RunResult, th: &Result<Moments, TheoryError>) {
     let (b, worst) = summed(&res.balances);
     println!(
         "wrote {} ({} samples in {:.1} s; mass discrepancy {:.3e}, worst replica {:.3e}; {} negative-density events)",
