@@ -47,6 +47,10 @@ pub trait Conserved:
     fn split(self) -> (Self, Self);
     /// The state `a + t (b - a)` between two states (the handshake of a substep, SPEC §4).
     fn lerp(a: Self::State, b: Self::State, t: f64) -> Self::State;
+    /// The state `a` with the amount `q` added at `per_amount` of state per unit amount
+    /// (a density `a + per_amount q` for diffusion; passengers and momentum for a train):
+    /// what a cell becomes when `q` reaches it through a response of that size.
+    fn shift(a: Self::State, q: Self, per_amount: f64) -> Self::State;
 }
 
 impl Conserved for f64 {
@@ -64,6 +68,9 @@ impl Conserved for f64 {
     }
     fn lerp(a: f64, b: f64, t: f64) -> f64 {
         a + t * (b - a)
+    }
+    fn shift(a: f64, q: f64, per_amount: f64) -> f64 {
+        a + per_amount * q
     }
 }
 
@@ -153,6 +160,13 @@ impl Conserved for MassMomentum {
         TrainState::from_momentum(
             f64::lerp(a.passengers, b.passengers, t),
             f64::lerp(a.momentum, b.momentum, t),
+        )
+    }
+    /// Passengers and momentum shifted, the velocity of the shifted pair.
+    fn shift(a: TrainState, q: MassMomentum, per_amount: f64) -> TrainState {
+        TrainState::from_momentum(
+            a.passengers + per_amount * q.mass,
+            a.momentum + per_amount * q.momentum,
         )
     }
 }
@@ -276,6 +290,30 @@ pub trait ContinuumMethod {
     fn state(&self, i: usize) -> <Self::Q as Conserved>::State;
     /// Add the amount `q` to cell `i`: the reflux correction of a flux register.
     fn add(&mut self, i: usize, q: Self::Q);
+    /// Amend the step just taken, whose end face on `side` had [`Edge::Transfer`]`(T)`: the
+    /// block becomes what that step gives with `Edge::Transfer(T + q)` (the same noise). This
+    /// is linear in `q`: the end cell and, for an implicit scheme, its neighbours receive `q`
+    /// through the step's own operator. Returns the resulting change of the amount that
+    /// entered through the *other* end face (an implicit step's new-level flux there), for
+    /// the books.
+    ///
+    /// The default is right for an explicit scheme: `q` enters the end cell only.
+    fn amend_transfer(&mut self, side: Side, q: Self::Q) -> Self::Q {
+        let i = match side {
+            Side::Left => 0,
+            Side::Right => self.cells() - 1,
+        };
+        self.add(i, q);
+        Self::Q::default()
+    }
+    /// How much the state of the end cell on `side` changes per unit amount of
+    /// [`ContinuumMethod::amend_transfer`] (for diffusion a density per unit mass: `1/dx`
+    /// for an explicit scheme, `w_end / dx` with `w = (I - (lambda/2) Lap)^{-1} e_end` for
+    /// Crank–Nicolson). The default is right for an explicit scheme: `1 / dx`.
+    fn transfer_response(&self, side: Side) -> f64 {
+        let _ = side;
+        1.0 / self.dx()
+    }
     /// Everything the block holds of the conserved quantity.
     fn content(&self) -> Self::Q;
     /// Write the observables of cell `i` (local) into `out[c * stride + i]`, as

@@ -58,6 +58,28 @@ pub enum Coupling {
     /// The continuum takes one step of `substeps * dt`, the particles `substeps` steps of
     /// `dt`, and a flux register corrects the continuum cells next to the interface.
     Reflux,
+    /// Unequal steps whose particle transfer enters the continuum's implicit solve: the
+    /// continuum steps `substeps * dt` with the interface closed, the particles take
+    /// `substeps` steps against a handshake that follows that step in time and the transfer
+    /// so far, and the summed transfer is then given to the continuum exactly as if it had
+    /// been the closed face's prescribed transfer (`docs/refluxing.md`).
+    ImplicitReflux,
+}
+
+impl Coupling {
+    /// The config name (`"particles-first"`, `"reflux"`, `"implicit-reflux"`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Coupling::ParticlesFirst => "particles-first",
+            Coupling::Reflux => "reflux",
+            Coupling::ImplicitReflux => "implicit-reflux",
+        }
+    }
+
+    /// Does the continuum take `substeps` particle steps at once?
+    pub fn unequal_steps(&self) -> bool {
+        !matches!(self, Coupling::ParticlesFirst)
+    }
 }
 
 /// A parameter of a system description, by what it is. Its [`Param::key`] is the config
@@ -211,7 +233,8 @@ pub struct Layout {
     pub reservoir: Fill,
     /// Time coupling.
     pub coupling: Coupling,
-    /// Particle steps per continuum step (`K >= 1`; `1` unless `coupling = reflux`).
+    /// Particle steps per continuum step (`K >= 1`; `1` unless `coupling` is `reflux` or
+    /// `implicit-reflux`).
     pub substeps: usize,
 }
 
@@ -293,9 +316,9 @@ impl Layout {
         if self.substeps == 0 {
             return bad("method.substeps = 0 must be at least 1".into());
         }
-        if self.substeps > 1 && self.coupling != Coupling::Reflux {
+        if self.substeps > 1 && !self.coupling.unequal_steps() {
             return bad(format!(
-                "method.substeps = {} needs method.coupling = \"reflux\"",
+                "method.substeps = {} needs method.coupling = \"reflux\" or \"implicit-reflux\"",
                 self.substeps
             ));
         }

@@ -3,7 +3,7 @@
 
 use crate::{CouplingError, Hybrid, MassBalance, Simulation, Streams};
 use ar_core::seed::{stream, Component};
-use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, ParticleKind};
+use ar_core::system::{ContinuumKind, DiffusionSystem, ParticleKind};
 use ar_core::{Fill, ParticleMethod};
 use ar_particles::{GaussianWalkers, LatticeWalkers, WalkerParams};
 use ar_spde::{Diffusion, DiffusionParams};
@@ -108,10 +108,8 @@ fn compose<P: ParticleMethod<Q = f64>>(
     if let Some(c) = right {
         b = b.continuum_right(c);
     }
-    if sys.layout.coupling == Coupling::Reflux {
-        b = b.reflux(sys.layout.substeps);
-    }
-    b.build()
+    b.coupling(sys.layout.coupling, sys.layout.substeps)?
+        .build()
 }
 
 macro_rules! each {

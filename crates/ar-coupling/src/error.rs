@@ -61,6 +61,14 @@ pub enum CouplingError {
         /// Particle steps per continuum step.
         substeps: usize,
     },
+    /// `particles-first` asked for with more than one substep.
+    #[error(
+        "method.substeps = {substeps} needs method.coupling = \"reflux\" or \"implicit-reflux\""
+    )]
+    SubstepsNeedUnequalSteps {
+        /// The substeps asked for.
+        substeps: usize,
+    },
     /// Refluxing with zero substeps.
     #[error("method.substeps = 0 must be at least 1")]
     NoSubsteps,

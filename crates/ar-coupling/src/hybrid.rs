@@ -50,7 +50,7 @@ pub struct HybridBuilder<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> {
     left: Option<C>,
     right: Option<C>,
     boundary: [State<P>; 2],
-    substeps: Option<usize>,
+    substeps: Option<(Coupling, usize)>,
 }
 
 impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
@@ -76,8 +76,35 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
     /// Unequal steps with refluxing: the continuum steps `substeps` particle steps at once
     /// (SPEC §4). Without this call the coupling is `particles-first` with equal steps.
     pub fn reflux(mut self, substeps: usize) -> Self {
-        self.substeps = Some(substeps);
+        self.substeps = Some((Coupling::Reflux, substeps));
         self
+    }
+
+    /// Unequal steps whose particle transfer enters the continuum's implicit solve (the
+    /// `implicit-reflux` coupling, `docs/refluxing.md`): the continuum steps `substeps`
+    /// particle steps at once with the interface closed, the handshake follows that step and
+    /// the transfer so far, and the transfer is given to the continuum by
+    /// [`ContinuumMethod::amend_transfer`].
+    pub fn implicit_reflux(mut self, substeps: usize) -> Self {
+        self.substeps = Some((Coupling::ImplicitReflux, substeps));
+        self
+    }
+
+    /// The coupling `coupling` with `substeps` particle steps per continuum step
+    /// (`particles-first` takes `substeps = 1` only).
+    ///
+    /// # Errors
+    /// [`CouplingError::SubstepsNeedUnequalSteps`] for `particles-first` with
+    /// `substeps != 1`.
+    pub fn coupling(self, coupling: Coupling, substeps: usize) -> Result<Self, CouplingError> {
+        Ok(match coupling {
+            Coupling::ParticlesFirst if substeps == 1 => self,
+            Coupling::ParticlesFirst => {
+                return Err(CouplingError::SubstepsNeedUnequalSteps { substeps })
+            }
+            Coupling::Reflux => self.reflux(substeps),
+            Coupling::ImplicitReflux => self.implicit_reflux(substeps),
+        })
     }
 
     /// Check the pieces and compose them.
@@ -89,8 +116,8 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
     pub fn build(self) -> Result<Hybrid<P, C>, CouplingError> {
         let (coupling, substeps) = match self.substeps {
             None => (Coupling::ParticlesFirst, 1),
-            Some(0) => return Err(CouplingError::NoSubsteps),
-            Some(k) => (Coupling::Reflux, k),
+            Some((_, 0)) => return Err(CouplingError::NoSubsteps),
+            Some(ck) => ck,
         };
         let (block, particles) = match self.particles {
             Some((b, p)) => (b, Some(p)),
@@ -251,6 +278,7 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         match self.coupling {
             Coupling::ParticlesFirst => self.step_particles_first(rng_particles, rng_continuum),
             Coupling::Reflux => self.step_reflux(rng_particles, rng_continuum),
+            Coupling::ImplicitReflux => self.step_implicit_reflux(rng_particles, rng_continuum),
         }
     }
 
@@ -340,6 +368,72 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         }
         if let Some(c) = self.right.as_mut() {
             c.add(0, self.registers[1].correction());
+        }
+    }
+}
+
+impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
+    /// `implicit-reflux` (docs/refluxing.md, docs/algorithms.md): one continuum step with the
+    /// interface closed (`Edge::Transfer` of nothing: no Fick flux, no noise there), `K`
+    /// particle substeps whose handshake `s` is the continuum interface cell interpolated to
+    /// `s/K` between its old and new states and shifted by the particle transfer so far at
+    /// the continuum's own response to it, then the summed transfer given to the continuum
+    /// through its implicit operator ([`ContinuumMethod::amend_transfer`]), which books any
+    /// change it makes at the block's outer face.
+    fn step_implicit_reflux<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
+        let (old_l, old_r) = self.edge_states();
+        let [bl, br] = self.boundary;
+        let none = Edge::Transfer(P::Q::default());
+        for r in &mut self.registers {
+            r.reset();
+        }
+        // 1. The continuum step with the interfaces closed.
+        if let Some(c) = self.left.as_mut() {
+            let (jl, _) = c.step(Edge::Density(bl), none, rc);
+            self.books.add_left(jl);
+        }
+        if let Some(c) = self.right.as_mut() {
+            let (_, jr) = c.step(none, Edge::Density(br), rc);
+            self.books.add_right(jr);
+        }
+        let (new_l, new_r) = self.edge_states();
+        let resp_l = self
+            .left
+            .as_ref()
+            .map_or(0.0, |c| c.transfer_response(Side::Right));
+        let resp_r = self
+            .right
+            .as_ref()
+            .map_or(0.0, |c| c.transfer_response(Side::Left));
+        // 2. Particle substeps against the interpolated, transfer-shifted handshakes.
+        let k = self.substeps as f64;
+        let (has_l, has_r) = (self.left.is_some(), self.right.is_some());
+        for s in 0..self.substeps {
+            let t = s as f64 / k;
+            let gl = if has_l {
+                let so_far = self.registers[0].particle_transfer();
+                P::Q::shift(P::Q::lerp(old_l, new_l, t), so_far, resp_l)
+            } else {
+                bl
+            };
+            let gr = if has_r {
+                let so_far = self.registers[1].particle_transfer();
+                P::Q::shift(P::Q::lerp(old_r, new_r, t), so_far, resp_r)
+            } else {
+                br
+            };
+            let (to_left, to_right) = self.particle_step(gl, gr, rp);
+            self.registers[0].add_particles(to_left);
+            self.registers[1].add_particles(to_right);
+        }
+        // 3. The transfer through the continuum's implicit operator.
+        if let Some(c) = self.left.as_mut() {
+            let far = c.amend_transfer(Side::Right, self.registers[0].particle_transfer());
+            self.books.add_left(far);
+        }
+        if let Some(c) = self.right.as_mut() {
+            let far = c.amend_transfer(Side::Left, self.registers[1].particle_transfer());
+            self.books.add_right(far);
         }
     }
 }

@@ -19,7 +19,7 @@
 
 use crate::{CouplingError, Hybrid, MomentumBalance};
 use ar_core::seed::{stream, Component};
-use ar_core::system::{ContinuumKind, Coupling, ParticleKind, TrainSystem};
+use ar_core::system::{ContinuumKind, ParticleKind, TrainSystem};
 use ar_core::{Fill, TrainState};
 use ar_particles::trains::{EndFill, Trains};
 use ar_spde::train::TrainContinuum;
@@ -106,10 +106,7 @@ impl Hybrid<Trains, TrainContinuum> {
         if let Some(c) = right {
             b = b.continuum_right(c);
         }
-        if l.coupling == Coupling::Reflux {
-            b = b.reflux(l.substeps);
-        }
-        b.build()
+        b.coupling(l.coupling, l.substeps)?.build()
     }
 
     /// The momentum books since construction.
@@ -138,7 +135,7 @@ mod tests {
     use super::*;
     use crate::{Simulation, Streams};
     use ar_core::system::Platform;
-    use ar_core::system::{Layout, Scheme};
+    use ar_core::system::{Coupling, Layout, Scheme};
 
     fn sys(
         particle: ParticleKind,
@@ -219,6 +216,14 @@ mod tests {
         ));
         check_books(&sys(Trains, Stochastic, 3..7, Coupling::Reflux, 4));
         check_books(&sys(Trains, Deterministic, 0..5, Coupling::Reflux, 2));
+        check_books(&sys(Trains, Stochastic, 3..7, Coupling::ImplicitReflux, 4));
+        check_books(&sys(
+            Trains,
+            Deterministic,
+            0..5,
+            Coupling::ImplicitReflux,
+            3,
+        ));
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Deterministic invariants of the diffusion hybrid: exact mass books for random grids,
-//! interface positions, fills, schemes, couplings, substeps and seeds; counts never
+//! interface positions, fills, schemes, couplings (all three), substeps and seeds; counts never
 //! negative (they are unsigned, so the check is that no step underflows or panics).
 
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
@@ -15,7 +15,7 @@ fn system(
     particle: ParticleKind,
     continuum: ContinuumKind,
     scheme: Scheme,
-    reflux: bool,
+    coupling: Coupling,
     k: usize,
     fills: (bool, bool),
     lambda: f64,
@@ -26,11 +26,6 @@ fn system(
         (ParticleKind::None, _) => 0..0,
         (_, ContinuumKind::None) => 0..cells,
         _ => a..b,
-    };
-    let coupling = if reflux {
-        Coupling::Reflux
-    } else {
-        Coupling::ParticlesFirst
     };
     let fill = |r: bool| if r { Fill::Rounded } else { Fill::Poisson };
     DiffusionSystem {
@@ -48,7 +43,7 @@ fn system(
             handshake: fill(fills.0),
             reservoir: fill(fills.1),
             coupling,
-            substeps: if reflux { k } else { 1 },
+            substeps: if coupling.unequal_steps() { k } else { 1 },
         },
     }
 }
@@ -62,7 +57,7 @@ proptest! {
         kind in 0usize..3,
         cont in 0usize..3,
         cn in any::<bool>(),
-        reflux in any::<bool>(),
+        coupling in 0usize..3,
         k in 1usize..5,
         fills in (any::<bool>(), any::<bool>()),
         seed in any::<u64>(),
@@ -78,7 +73,8 @@ proptest! {
         let scheme = if cn { Scheme::CrankNicolson } else { Scheme::Explicit };
         // lambda_c = K * lambda must stay <= 1/2 for the explicit continuum.
         let lambda = if cn { 0.2 } else { 0.45 / k as f64 };
-        let sys = system(cells, a, b, particle, continuum, scheme, reflux, k, fills, lambda);
+        let coupling = [Coupling::ParticlesFirst, Coupling::Reflux, Coupling::ImplicitReflux][coupling];
+        let sys = system(cells, a, b, particle, continuum, scheme, coupling, k, fills, lambda);
         prop_assert!(sys.validate().is_ok(), "{:?}", sys.validate());
         let mut run = DiffusionRun::new(&sys, seed, 0).unwrap();
         let mut rngs = Streams::new(seed, 0);

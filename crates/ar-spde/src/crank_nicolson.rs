@@ -40,6 +40,13 @@ pub(crate) struct CrankNicolson {
     /// Indexed by [`combination`].
     factors: [Factor; 4],
     scratch: Vec<f64>,
+    /// `h = lambda / 2`.
+    h: f64,
+    /// The combination the last step used (0 before the first step).
+    last: usize,
+    /// `(A^{-1})_{00}` and `(A^{-1})_{n-1,n-1}` of each combination's matrix `A`: the end
+    /// cells' responses to a unit source in themselves.
+    corner: [[f64; 2]; 4],
 }
 
 /// Index of the factor for the end-face kinds of `left` and `right`.
@@ -53,9 +60,73 @@ impl CrankNicolson {
     pub(crate) fn new(n: usize, lambda: f64) -> Self {
         let h = 0.5 * lambda;
         let factors = [0, 1, 2, 3].map(|c| Factor::crank_nicolson(n, h, c & 1 == 0, c & 2 == 0));
+        let mut e = vec![0.0; n];
+        let corner = [0, 1, 2, 3].map(|c| {
+            [0, n - 1].map(|end| {
+                e.fill(0.0);
+                e[end] = 1.0;
+                factors[c].solve(&mut e);
+                e[end]
+            })
+        });
         Self {
             factors,
             scratch: vec![0.0; n],
+            h,
+            last: 0,
+            corner,
+        }
+    }
+
+    /// The end cell's density change per unit mass of [`CrankNicolson::amend_transfer`] on
+    /// `side` (`right`: the block's last cell), for the matrix of the last step.
+    pub(crate) fn transfer_response(&self, right: bool, inv_dx: f64) -> f64 {
+        self.corner[self.last][usize::from(right)] * inv_dx
+    }
+
+    /// Amend the last step by the extra mass `q` through its end face on `side` (`right`),
+    /// which must have been a Transfer edge: `rho += A^{-1} e_end q / dx`, written back in
+    /// conservative form (the source in the end cell plus the divergence of the new-level
+    /// half Fick transfers of the change, `h dx (x_a - x_b)`, and `-h dx x_end` at a Density
+    /// end), so that the mass changes by exactly `q` plus the returned far-end transfer.
+    ///
+    /// # Panics
+    /// If the last step's end face on `side` was not a Transfer edge.
+    pub(crate) fn amend_transfer(&mut self, rho: &mut [f64], right: bool, q: f64, dx: f64) -> f64 {
+        let c = self.last;
+        let transfer_l = c & 1 == 1;
+        let transfer_r = c & 2 == 2;
+        assert!(
+            if right { transfer_r } else { transfer_l },
+            "amend_transfer: the last step's {} end was not a Transfer edge",
+            if right { "right" } else { "left" }
+        );
+        let n = rho.len();
+        let x = &mut self.scratch[..n];
+        x.fill(0.0);
+        let end = if right { n - 1 } else { 0 };
+        x[end] = q / dx;
+        self.factors[c].solve(x);
+        let hd = self.h * dx;
+        let inv_dx = 1.0 / dx;
+        let f_first = if transfer_l { 0.0 } else { -hd * x[0] };
+        let f_last = if transfer_r { 0.0 } else { hd * x[n - 1] };
+        let mut f_left = f_first;
+        for i in 0..n {
+            let f = if i + 1 < n {
+                hd * (x[i] - x[i + 1])
+            } else {
+                f_last
+            };
+            let src = if i == end { q * inv_dx } else { 0.0 };
+            rho[i] += src + (f_left - f) * inv_dx;
+            f_left = f;
+        }
+        // The other end face's change (mass into the block).
+        if right {
+            f_first
+        } else {
+            -f_last
         }
     }
 
@@ -71,7 +142,8 @@ impl CrankNicolson {
         right: Edge,
         rng: &mut R,
     ) -> (f64, f64, u64) {
-        let factor = &self.factors[combination(left, right)];
+        self.last = combination(left, right);
+        let factor = &self.factors[self.last];
         step(rho, &mut self.scratch, factor, k, mask, (left, right), rng)
     }
 }

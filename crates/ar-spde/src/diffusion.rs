@@ -3,7 +3,7 @@ use crate::noise::{AllFaces, MaskKind, NoFaces, SomeFaces};
 use crate::params::Coeffs;
 use crate::{explicit, DiffusionParams, SpdeError};
 use ar_core::system::Scheme;
-use ar_core::{ContinuumMethod, Edge};
+use ar_core::{ContinuumMethod, Edge, Side};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -162,6 +162,39 @@ impl ContinuumMethod for Diffusion {
 
     fn content(&self) -> f64 {
         self.mass()
+    }
+
+    /// Explicit: `mass / dx` into the end cell. Crank–Nicolson: `A^{-1} e_end mass / dx`
+    /// with the last step's matrix `A = I - (lambda/2) Lap`, written back conservatively;
+    /// the returned change at the other end is its new-level Fick transfer `-(lambda/2) dx
+    /// x_end` (zero at a Transfer end).
+    ///
+    /// # Panics
+    /// Crank–Nicolson: if the last step's end face on `side` was not a Transfer edge.
+    #[track_caller]
+    fn amend_transfer(&mut self, side: Side, mass: f64) -> f64 {
+        let dx = self.params.dx;
+        match &mut self.cn {
+            Some(cn) => cn.amend_transfer(&mut self.rho, side == Side::Right, mass, dx),
+            None => {
+                let i = match side {
+                    Side::Left => 0,
+                    Side::Right => self.rho.len() - 1,
+                };
+                self.add_mass(i, mass);
+                0.0
+            }
+        }
+    }
+
+    /// `1/dx` (explicit) or `(A^{-1})_{end,end} / dx` of the last step's matrix
+    /// (Crank–Nicolson).
+    fn transfer_response(&self, side: Side) -> f64 {
+        let inv_dx = 1.0 / self.params.dx;
+        match &self.cn {
+            Some(cn) => cn.transfer_response(side == Side::Right, inv_dx),
+            None => inv_dx,
+        }
     }
 
     fn observe(&self, out: &mut [f64], _stride: usize) -> bool {

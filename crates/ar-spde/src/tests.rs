@@ -384,3 +384,72 @@ fn explicit_one_step_noise_has_the_fluctuating_diffusion_variance() {
         "variance ratio - 1 = {rel}"
     );
 }
+
+/// `amend_transfer` turns the step with `Transfer(T)` into the step with `Transfer(T + q)`
+/// drawn with the same noise, for both schemes and either interface side; the mass changes
+/// by `q` plus the returned change at the other (Density) end, and that end's returned
+/// transfer of the re-solved step differs by exactly that amount.
+#[test]
+fn amend_transfer_is_the_step_with_the_amended_transfer() {
+    use ar_core::Side;
+    for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
+        for right in [false, true] {
+            for n in [1usize, 2, 7] {
+                let dx = 0.1;
+                let dt = if scheme == Scheme::Explicit {
+                    0.004
+                } else {
+                    0.05
+                };
+                let p = DiffusionParams::stochastic(n, dx, 1.0, dt, scheme);
+                let init: Vec<f64> = (0..n).map(|i| 900.0 + 37.0 * i as f64).collect();
+                let (t, q, g) = (3.5, -2.25, 1100.0);
+                let edges = |tr: f64| {
+                    if right {
+                        (Edge::Density(g), Edge::Transfer(tr))
+                    } else {
+                        (Edge::Transfer(tr), Edge::Density(g))
+                    }
+                };
+                let mut a = block(p.clone(), &init);
+                let (l0, r0) = edges(t);
+                let (ja, ka) = a.step(l0, r0, &mut rng(9));
+                let before = a.mass();
+                let side = if right { Side::Right } else { Side::Left };
+                let resp = a.transfer_response(side);
+                let end = if right { n - 1 } else { 0 };
+                let end_before = a.densities()[end];
+                let far = a.amend_transfer(side, q);
+                let mut b = block(p, &init);
+                let (l1, r1) = edges(t + q);
+                let (jb, kb) = b.step(l1, r1, &mut rng(9));
+                for (x, y) in a.densities().iter().zip(b.densities()) {
+                    assert!(
+                        (x - y).abs() < 1e-10 * y.abs(),
+                        "{scheme:?} {right} {n}: {x} vs {y}"
+                    );
+                }
+                assert!((a.densities()[end] - end_before - resp * q).abs() < 1e-10 * 1000.0);
+                let far_b = if right { jb - ja } else { kb - ka };
+                assert!((far - far_b).abs() < 1e-10, "{far} vs {far_b}");
+                assert!((a.mass() - before - q - far).abs() < 1e-10 * before);
+                if scheme == Scheme::Explicit {
+                    assert_eq!(far, 0.0);
+                    assert!((resp - 1.0 / dx).abs() < 1e-12);
+                } else {
+                    assert!(resp > 0.0 && resp < 1.0 / dx);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+#[should_panic(expected = "not a Transfer edge")]
+fn amend_transfer_needs_a_transfer_edge() {
+    use ar_core::Side;
+    let p = DiffusionParams::deterministic(3, 0.1, 1.0, 0.05, Scheme::CrankNicolson);
+    let mut b = block(p, &[1.0; 3]);
+    b.step(Edge::Density(1.0), Edge::Density(1.0), &mut rng(0));
+    b.amend_transfer(Side::Left, 1.0);
+}

@@ -55,8 +55,7 @@ impl Factor {
     }
 
     /// Solve `A x = r` in place (the two sweeps unfused; the step fuses the forward one with
-    /// building the right-hand side).
-    #[cfg(test)]
+    /// building the right-hand side; the implicit reflux's amendment uses this).
     pub(crate) fn solve(&self, r: &mut [f64]) {
         let p = &self.pivots;
         let mut y = 0.0;

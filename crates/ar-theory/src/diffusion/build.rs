@@ -1,6 +1,8 @@
 //! The step map of a whole diffusion system: pure continuum, pure lattice walkers, and the
-//! lattice-walker hybrids (`particles-first` and `reflux`), per docs/algorithms.md.
+//! lattice-walker hybrids (`particles-first`, `reflux` and `implicit-reflux`), per
+//! docs/algorithms.md.
 
+use super::implicit_reflux::response;
 use super::steps::{lattice_step, ContinuumEdge, ContinuumStep, ParticleEdge, RoundedHandshake};
 use crate::affine::{Lin, StepBuilder};
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, ParticleKind};
@@ -159,6 +161,67 @@ pub(crate) fn record(sys: &DiffusionSystem, rounded: RoundedHandshake, b: &mut S
                         .with(slot(P_RIGHT), inv)
                         .with(slot(T_RIGHT), -inv),
                 ));
+            }
+            b.update(&rows);
+        }
+        Coupling::ImplicitReflux => {
+            // Keep the old interface cells for the interpolation.
+            let mut rows = Vec::new();
+            if ps > 0 {
+                rows.push((slot(OLD_LEFT), Lin::slot(ps - 1)));
+            }
+            if pe < m {
+                rows.push((slot(OLD_RIGHT), Lin::slot(pe)));
+            }
+            b.update(&rows);
+            // 1. the continuum step with the interfaces closed.
+            let closed = ContinuumEdge::Transfer {
+                t: Lin::constant(0.0),
+            };
+            cont.record(b, lb.clone(), &rho_l, &closed);
+            cont.record(b, rb.clone(), &closed, &rho_r);
+            // The step's response to its interface transfer: rho += w q / dx.
+            let inv = 1.0 / dx;
+            let wl = (ps > 0).then(|| response(l.scheme, cont.lambda, lb.len(), true));
+            let wr = (pe < m).then(|| response(l.scheme, cont.lambda, rb.len(), false));
+            // 2. K particle substeps; handshake s: the interface cell interpolated to s/K,
+            //    shifted by the transfer so far at the end cell's response.
+            let k = l.substeps;
+            for s in 0..k {
+                let t = s as f64 / k as f64;
+                let pl = match &wl {
+                    None => res_l.clone(),
+                    Some(w) => handshake(
+                        Lin::default()
+                            .with(slot(OLD_LEFT), 1.0 - t)
+                            .with(ps - 1, t)
+                            .with(slot(P_LEFT), w[w.len() - 1] * inv),
+                        P_LEFT,
+                    ),
+                };
+                let pr = match &wr {
+                    None => res_r.clone(),
+                    Some(w) => handshake(
+                        Lin::default()
+                            .with(slot(OLD_RIGHT), 1.0 - t)
+                            .with(pe, t)
+                            .with(slot(P_RIGHT), w[0] * inv),
+                        P_RIGHT,
+                    ),
+                };
+                lattice_step(b, ps..pe, lam_p, dx, &pl, &pr);
+            }
+            // 3. the transfer through the implicit operator.
+            let mut rows = Vec::new();
+            if let Some(w) = &wl {
+                for (j, &wj) in w.iter().enumerate() {
+                    rows.push((j, Lin::slot(j).with(slot(P_LEFT), wj * inv)));
+                }
+            }
+            if let Some(w) = &wr {
+                for (j, &wj) in w.iter().enumerate() {
+                    rows.push((pe + j, Lin::slot(pe + j).with(slot(P_RIGHT), wj * inv)));
+                }
             }
             b.update(&rows);
         }

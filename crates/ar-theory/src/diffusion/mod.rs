@@ -6,14 +6,16 @@
 //! [`crate::affine`]): multinomial hops, Poisson or rounded injections, Gaussian face noises,
 //! Fick fluxes, the Crank–Nicolson solve, the handshake, the interface transfer and, for
 //! `reflux`, the provisional step, the `K` interpolated substeps and the register
-//! correction, in the order the simulators perform them. Then `(I - A) Xbar = b` and
+//! correction (for `implicit-reflux`, the closed-interface step, the `K` substeps against
+//! the interpolated and transfer-shifted handshake, and the transfer through the implicit
+//! operator), in the order the simulators perform them. Then `(I - A) Xbar = b` and
 //! `C = A C A^T + Sigma(Xbar)`.
 //!
 //! | system | theory |
 //! |---|---|
 //! | pure continuum (deterministic, stochastic, half-stochastic; explicit, Crank–Nicolson) | exact |
 //! | pure lattice walkers, poisson or rounded reservoirs | exact (rounded: its `lambda^2 f(1-f) + lambda(1-lambda) m` at the fixed reservoir) |
-//! | lattice-walker hybrids, poisson handshake, `particles-first` or `reflux` | exact |
+//! | lattice-walker hybrids, poisson handshake, `particles-first`, `reflux` or `implicit-reflux` | exact |
 //! | lattice-walker hybrids, rounded handshake | `E[f(1-f)]` approximated ([`RoundedHandshake`]) |
 //! | pure Gaussian walkers, poisson reservoirs | exact up to the quadrature of the integral equation (module `gaussian`); no step map |
 //! | Gaussian walkers in a hybrid, or with rounded reservoirs | [`TheoryError::NoTheory`] |
@@ -22,7 +24,9 @@
 //! at the mean) and of the handshake fill.
 
 mod build;
+pub mod designs;
 mod gaussian;
+mod implicit_reflux;
 mod steps;
 
 pub use gaussian::erf;

@@ -298,6 +298,68 @@ fn explicit_reflux_with_one_substep_is_particles_first() {
     }
 }
 
+/// `implicit-reflux` with one substep is `particles-first` (the closed-interface step
+/// amended by the transfer is the step with that transfer), for both schemes and a block
+/// with two interfaces.
+#[test]
+fn implicit_reflux_with_one_substep_is_particles_first() {
+    for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
+        for cells in [0..7, 4..11] {
+            let pf = hybrid(ContinuumKind::Stochastic, scheme, cells.clone());
+            let mut ir = pf.clone();
+            ir.coupling = Coupling::ImplicitReflux;
+            let a = diffusion(&system(16, 0.05, (900.0, 300.0), pf)).unwrap();
+            let b = diffusion(&system(16, 0.05, (900.0, 300.0), ir)).unwrap();
+            let (sa, sb) = (a.step.unwrap(), b.step.unwrap());
+            for i in 0..16 {
+                assert!((sa.b[i] - sb.b[i]).abs() < 1e-9);
+                for j in 0..16 {
+                    assert!((sa.a[(i, j)] - sb.a[(i, j)]).abs() < 1e-13, "{scheme:?}");
+                    assert!(
+                        (sa.sigma[(i, j)] - sb.sigma[(i, j)]).abs()
+                            < 1e-9 * sa.sigma[(i, i)].abs().max(1.0)
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// `implicit-reflux` keeps the mean exact (the linear profile) for any `K`, with the block
+/// anywhere, and at `lambda_c = K lambda_p = 0.4` keeps every variance within 1 % of
+/// Poisson where `reflux` is 17 % off (docs/refluxing.md).
+#[test]
+fn implicit_reflux_mean_is_exact_and_its_variance_flat() {
+    for cells in [0..8, 5..11] {
+        for k in [2, 5, 16] {
+            let mut l = hybrid(
+                ContinuumKind::Stochastic,
+                Scheme::CrankNicolson,
+                cells.clone(),
+            );
+            l.coupling = Coupling::ImplicitReflux;
+            l.substeps = k;
+            let sys = system(16, 0.025, (900.0, 300.0), l);
+            let th = diffusion(&sys).unwrap();
+            assert!(max_abs_diff(&th.mean, &sys.linear_profile()) < 1e-9 * 900.0);
+            assert!(th.residual < 1e-10);
+        }
+    }
+    let worst = |coupling: Coupling| {
+        let mut l = hybrid(ContinuumKind::Stochastic, Scheme::CrankNicolson, 0..10);
+        l.coupling = coupling;
+        l.substeps = 8;
+        let sys = system(20, 0.05, (1000.0, 1000.0), l);
+        let th = diffusion(&sys).unwrap();
+        let dx = sys.grid.dx();
+        (0..20)
+            .map(|i| (th.cov_at(i, i) * dx / 1000.0 - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    let (r, ir) = (worst(Coupling::Reflux), worst(Coupling::ImplicitReflux));
+    assert!(r > 0.3 && ir < 0.01, "reflux {r}, implicit-reflux {ir}");
+}
+
 #[test]
 fn reflux_mean_is_the_linear_profile_and_poisson_in_the_particles() {
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
@@ -352,10 +414,12 @@ fn step_maps_conserve_mass() {
         ),
     ];
     for scheme in [Scheme::Explicit, Scheme::CrankNicolson] {
-        let mut l = hybrid(ContinuumKind::Stochastic, scheme, 3..9);
-        l.coupling = Coupling::Reflux;
-        l.substeps = 3;
-        cases.push((l, scheme == Scheme::CrankNicolson));
+        for coupling in [Coupling::Reflux, Coupling::ImplicitReflux] {
+            let mut l = hybrid(ContinuumKind::Stochastic, scheme, 3..9);
+            l.coupling = coupling;
+            l.substeps = 3;
+            cases.push((l, scheme == Scheme::CrankNicolson));
+        }
     }
     for (l, crank) in cases {
         let sys = system(14, 0.04, (700.0, 200.0), l.clone());

@@ -62,7 +62,11 @@
 //! continuum's interface trains; provisional continuum step with the particle trains next to
 //! the interfaces as ghost platforms, the interface transfer into `T`; `K` particle substeps,
 //! each with a fresh fill from the interpolated interface train, the counters `P` summed;
-//! reflux `(n, p)_c += P - T`.
+//! reflux `(n, p)_c += P - T`. (`implicit-reflux`): store the continuum's interface
+//! trains; the continuum step with the interfaces closed (a `Transfer` of nothing); `K`
+//! particle substeps, the fill of substep `j` from `(1 - j/K) (n, p)_old + (j/K) (n, p)_new
+//! + (P^m, P^p)` so far (the explicit continuum's response to its interface transfer is the
+//! end train alone); then `(n, p)_c += P`.
 //!
 //! The composed map `X' = A X + b + eta` gives the mean `(I - A) Xbar = b` and
 //! `C = A C A^T + Sigma(Xbar)` ([`crate::lyapunov::discrete`]). Exact for the passenger
@@ -561,6 +565,53 @@ fn record(sys: &TrainSystem, opts: &HybridOptions, b: &mut StepBuilder) {
                             .with(s.aux(side, PP), 1.0)
                             .with(s.aux(side, TC_P), -1.0),
                     ),
+                ]);
+            }
+        }
+        Coupling::ImplicitReflux => {
+            // The explicit train continuum's response to its interface transfer is the end
+            // train alone: the handshake is the interpolated interface train plus the
+            // (mass, momentum) the particles carried into it so far, and the transfer is
+            // added to that train at the end.
+            for side in (0..2).filter(|&x| sides[x]) {
+                let (n, p) = (s.n(adj[side]), s.p(adj[side]));
+                b.update(&[
+                    (s.aux(side, OLD_N), Lin::slot(n)),
+                    (s.aux(side, OLD_P), Lin::slot(p)),
+                ]);
+            }
+            // The counters are zero here: a closed interface.
+            let closed = |side: usize| CEdge::Transfer {
+                m: s.aux(side, PM),
+                p: s.aux(side, PP),
+            };
+            if sides[0] {
+                continuum_step(b, s, lb, [plat_c(pl), closed(0)], noisy, rdt, [None; 2]);
+            }
+            if sides[1] {
+                continuum_step(b, s, rb, [closed(1), plat_c(pr)], noisy, rdt, [None; 2]);
+            }
+            let k = l.substeps as f64;
+            for j in 0..l.substeps {
+                let t = j as f64 / k;
+                for side in (0..2).filter(|&x| sides[x]) {
+                    let src = |old: usize, now: usize, so_far: usize| {
+                        Lin::constant(0.0)
+                            .with(s.aux(side, old), 1.0 - t)
+                            .with(now, t)
+                            .with(s.aux(side, so_far), 1.0)
+                    };
+                    let n_src = src(OLD_N, s.n(adj[side]), PM);
+                    let p_src = src(OLD_P, s.p(adj[side]), PP);
+                    fill(b, s, side, n_src, p_src, l.handshake, opts);
+                }
+                particle_step(b, s, block.clone(), pends, r, sys.dt);
+            }
+            for side in (0..2).filter(|&x| sides[x]) {
+                let (n, p) = (s.n(adj[side]), s.p(adj[side]));
+                b.update(&[
+                    (n, Lin::slot(n).with(s.aux(side, PM), 1.0)),
+                    (p, Lin::slot(p).with(s.aux(side, PP), 1.0)),
                 ]);
             }
         }

@@ -257,6 +257,13 @@ fn stationary_mean_is_the_straight_line_in_every_hybrid() {
         ),
         (3..7, ContinuumKind::Stochastic, Coupling::Reflux, 3),
         (5..10, ContinuumKind::Deterministic, Coupling::Reflux, 2),
+        (3..7, ContinuumKind::Stochastic, Coupling::ImplicitReflux, 3),
+        (
+            0..4,
+            ContinuumKind::Deterministic,
+            Coupling::ImplicitReflux,
+            4,
+        ),
     ] {
         let s = hybrid_sys(cells, kind, coupling, k, 0.05);
         let (nbar, pbar) = mean_state(&s);
@@ -282,6 +289,10 @@ fn reflux_with_one_substep_is_particles_first() {
             discrete_hybrid(&hybrid_sys(2..6, kind, Coupling::ParticlesFirst, 1, 0.05)).unwrap();
         let b = discrete_hybrid(&hybrid_sys(2..6, kind, Coupling::Reflux, 1, 0.05)).unwrap();
         assert!(rel(&b.cov_state, &a.cov_state) < 1e-11, "{kind:?}");
+        // implicit-reflux, K = 1: the closed step plus the transfer is the step with it.
+        let c =
+            discrete_hybrid(&hybrid_sys(2..6, kind, Coupling::ImplicitReflux, 1, 0.05)).unwrap();
+        assert!(rel(&c.cov_state, &a.cov_state) < 1e-11, "{kind:?}");
     }
 }
 
