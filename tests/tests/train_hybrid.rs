@@ -14,6 +14,7 @@
 //!
 //! - stochastic hybrid, particles-first, `dt = 0.05`;
 //! - stochastic hybrid, reflux `K = 2`, particle step `0.025`, continuum step `0.05`;
+//! - the same with `implicit-reflux`;
 //! - deterministic hybrid, particles-first, `dt = 0.05`; the ratio of its velocity-correlation
 //!   amplitude `sum_ij <dv_i dv_j>` to the full (pure-particle) theory's is printed (the
 //!   article: roughly one half), and its distance from the half-noise stand-in.
@@ -172,6 +173,27 @@ fn stochastic_hybrid_with_reflux_matches_its_exact_theory() {
         &t,
         samples(120_000),
         "stochastic reflux hybrid (K = 2)",
+    );
+}
+
+#[test]
+fn stochastic_hybrid_with_implicit_reflux_matches_its_exact_theory() {
+    let mut sys = hybrid(base(), 0..I, ContinuumKind::Stochastic);
+    sys.layout.coupling = Coupling::ImplicitReflux;
+    sys.layout.substeps = 2;
+    sys.dt = DT / 2.0;
+    let t = theory(&sys).unwrap();
+    assert_eq!(t.kind, TrainTheoryKind::DiscreteHybrid);
+    println!(
+        "stochastic implicit-reflux hybrid: Lyapunov residual {:.2e}",
+        t.residual
+    );
+    assert!(t.residual < 1e-10);
+    check_all(
+        &sys,
+        &t,
+        samples(120_000),
+        "stochastic implicit-reflux hybrid (K = 2)",
     );
 }
 

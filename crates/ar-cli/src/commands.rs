@@ -81,6 +81,21 @@ pub enum Command {
         /// A folder written by `arsim run`, `theory` or `merge`.
         dir: PathBuf,
     },
+    /// Compare candidate designs by the exact theory's error against the pure-particle law
+    /// and a cost model; write advice.csv and print the cheapest within the tolerance.
+    Advise {
+        /// Config file (TOML): the base design.
+        config: PathBuf,
+        /// A key to vary and its values, e.g. `method.substeps=1,4,16` (repeatable).
+        #[arg(long = "vary", value_name = "KEY=LIST")]
+        vary: Vec<String>,
+        /// Largest relative error of mean and variance allowed (default 1 %).
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// Output folder (default `out/CONFIG_STEM-advice`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Merge the output folders of runs over disjoint replica slices (`--replicas A..B`)
     /// into exactly the statistics of one run over the whole range.
     Merge {
@@ -259,6 +274,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Advise {
+            config,
+            vary,
+            tolerance,
+            out,
+        } => crate::advise::command(&config, &vary, tolerance, out),
         Command::Check { config } => {
             let (_, sys) = load(&config)?;
             print!("{}", check_text(&sys));

@@ -33,6 +33,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod advise;
 pub mod commands;
 pub mod config;
 pub mod figure;

@@ -160,6 +160,24 @@ fn lattice_hybrid_deterministic_crank_nicolson_reflux_rounded() {
 }
 
 #[test]
+fn lattice_hybrid_stochastic_crank_nicolson_implicit_reflux() {
+    // Two interfaces: both blocks amended through their implicit operators every step.
+    let sys = diffusion(
+        20,
+        ParticleKind::LatticeWalkers,
+        ContinuumKind::Stochastic,
+        5..12,
+        Scheme::CrankNicolson,
+        Coupling::ImplicitReflux,
+        4,
+        Fill::Poisson,
+        0.1,
+        (400.0, 900.0),
+    );
+    check_diffusion(&sys, 14);
+}
+
+#[test]
 fn gaussian_walker_hybrid() {
     let sys = diffusion(
         20,
@@ -315,6 +333,18 @@ fn train_deterministic_hybrid_reflux() {
         2,
     );
     check_train(&sys, 22, 37);
+}
+
+#[test]
+fn train_stochastic_hybrid_implicit_reflux() {
+    let sys = train(
+        ContinuumKind::Stochastic,
+        ParticleKind::Trains,
+        3..7,
+        Coupling::ImplicitReflux,
+        3,
+    );
+    check_train(&sys, 24, 37);
 }
 
 #[test]

@@ -20,6 +20,9 @@
 //! | pure Gaussian walkers, poisson reservoirs | exact up to the quadrature of the integral equation (module `gaussian`); no step map |
 //! | Gaussian walkers in a hybrid, or with rounded reservoirs | [`TheoryError::NoTheory`] |
 //!
+//! The refluxing designs compared in docs/refluxing.md (including two that are not shipped
+//! couplings) have their builders in [`designs`].
+//!
 //! Exactness holds away from the negative-density clamp of the face noise (`rhobar` is taken
 //! at the mean) and of the handshake fill.
 
