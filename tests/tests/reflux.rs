@@ -19,7 +19,6 @@
 use ar_core::stats::CovarianceStats;
 use ar_core::system::{ContinuumKind as C, Coupling, DiffusionSystem, ParticleKind as P, Scheme};
 use ar_core::Fill;
-use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
 use ar_theory::Stationary;
 use ar_validation::*;
 
@@ -84,18 +83,25 @@ fn run(c: &Case, seed: u64, steps: u64) -> Run {
     let th = ar_theory::diffusion::diffusion(&sys).expect("exact theory");
     assert!(th.residual < 1e-10, "{}: residual {}", c.name, th.residual);
     let seed = ar_validation::seed(seed);
-    let mut sim = DiffusionRun::new(&sys, seed, 0).expect("valid");
-    let mut rngs = Streams::new(seed, 0);
     // Slowest mode: 1/(4 lambda sin^2(pi/42)) ~ 45/lambda particle steps.
     let burn = (20.0 * 45.0 / c.lambda / c.k as f64) as u64;
-    let stats = measure(&mut sim, &mut rngs, burn, steps, 1, BATCHES);
-    let b = sim.balance();
-    assert!(
-        b.discrepancy().abs() <= 1e-9 * (b.left_in + b.right_in + b.initial),
-        "{}: mass books {b:?}",
-        c.name
+    let res = ar_validation::run(
+        &sys,
+        plan(seed)
+            .with_burn_in(burn)
+            .with_steps(steps)
+            .with_sample_every(1)
+            .with_batches(BATCHES),
     );
-    assert_eq!(sim.negative_events(), 0);
+    for b in &res.balances {
+        assert!(
+            b.discrepancy().abs() <= 1e-9 * (b.left_in + b.right_in + b.initial),
+            "{}: mass books {b:?}",
+            c.name
+        );
+    }
+    assert_eq!(res.negative_events, 0);
+    let stats = res.density;
     Run {
         stats,
         theory: th,

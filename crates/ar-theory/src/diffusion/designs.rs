@@ -11,7 +11,7 @@
 use super::steps::{lattice_step, ContinuumEdge, ContinuumStep, ParticleEdge, RoundedHandshake};
 use super::{diffusion, implicit_reflux::response};
 use crate::affine::{Lin, LinearStep, StepBuilder};
-use crate::{Stationary, TheoryError};
+use crate::{Solver, Stationary, TheoryError};
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, ParticleKind};
 
 /// A refluxing design (docs/refluxing.md). In every one the summed particle transfer ends
@@ -73,8 +73,8 @@ const AUX: usize = 3;
 /// `substeps` is `K`).
 ///
 /// # Errors
-/// [`TheoryError::NoTheory`] unless `sys` has lattice walkers on `0..I` (`0 < I < M`) and a
-/// continuum on `I..M`; otherwise as [`diffusion`].
+/// [`TheoryError::Parameter`] unless `sys` has lattice walkers on `0..I` (`0 < I < M`)
+/// and a continuum on `I..M`; otherwise as [`diffusion`].
 pub fn reflux_design(
     sys: &DiffusionSystem,
     design: RefluxDesign,
@@ -87,8 +87,10 @@ pub fn reflux_design(
         || l.particle_cells.end == 0
         || l.particle_cells.end >= m
     {
-        return Err(TheoryError::NoTheory {
-            reason: "the refluxing designs are modelled for lattice walkers on cells 1..I and a continuum on I+1..M".into(),
+        return Err(TheoryError::Parameter {
+            name: "method.particle_cells (start)",
+            value: (l.particle_cells.start + 1) as f64,
+            limit: "must be 1: the designs are modelled for lattice walkers on cells 1..I and a continuum on I+1..M",
         });
     }
     let shipped = |coupling: Coupling| {
@@ -111,7 +113,7 @@ pub fn reflux_design(
         step.mean.clone(),
         &sol.c,
         sol.residual,
-        sol.solver,
+        Solver::Lyapunov(sol.solver),
         Some(step),
     ))
 }
@@ -279,7 +281,7 @@ mod tests {
         s.layout.particle_cells = 3..6;
         assert!(matches!(
             reflux_design(&s, RefluxDesign::Interleaved),
-            Err(TheoryError::NoTheory { .. })
+            Err(TheoryError::Parameter { .. })
         ));
     }
 }
