@@ -66,6 +66,9 @@ fn system(
             coupling,
             substeps: k,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -16,6 +16,7 @@ fn params(cells: usize) -> WalkerParams {
         dt: 0.025 * dx * dx,
         left_fill: Fill::Poisson,
         right_fill: Fill::Poisson,
+        ..WalkerParams::default()
     }
 }
 

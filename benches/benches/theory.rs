@@ -31,6 +31,9 @@ fn hybrid(n: usize) -> ar_theory::LinearStep {
             coupling: Coupling::Reflux,
             substeps: 2,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()
 }

@@ -23,6 +23,7 @@ pub fn main() {
         dt,
         left_fill: Fill::Poisson,
         right_fill: Fill::Poisson,
+        ..WalkerParams::default()
     };
     let mut init = stream(7, 0, Component::Initial);
     let particles =
@@ -79,6 +80,9 @@ pub fn main() {
             coupling: Coupling::Reflux,
             substeps: k,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     let th = ar_theory::diffusion::diffusion(&sys).expect("exact theory");
     let rdx = rho / dx;

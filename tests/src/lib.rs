@@ -224,6 +224,9 @@ pub fn diffusion_system(
             coupling: Coupling::ParticlesFirst,
             substeps: 1,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -181,6 +181,9 @@ fn deterministic_pde_converges_to_the_linear_profile_with_no_variance() {
             dt: sys.dt * 10.0,
             scheme,
             noisy: vec![false; 21],
+            periodic: false,
+            reactions: Default::default(),
+            reaction_noise: false,
         };
         let mut d = ar_spde::Diffusion::new(params, &[0.0; 20]).expect("params");
         let mut rng = ar_core::seed::stream(1, 0, ar_core::seed::Component::Other(0));

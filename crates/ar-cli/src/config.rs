@@ -356,6 +356,9 @@ impl Config {
                     right_density: need("physics.right_density", p.right_density)?,
                     dt,
                     layout,
+                    boundaries: Default::default(),
+                    initial_density: None,
+                    reactions: Default::default(),
                 };
                 s.validate().map_err(|e| t.explain(e, dt_max))?;
                 System::Diffusion(s)

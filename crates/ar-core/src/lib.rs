@@ -6,6 +6,8 @@
 //! - [`Grid`]: the 1-D finite-volume grid of SPEC §1 (`M` cells of width `dx = L/M`);
 //! - [`Fill`]: the `poisson` / `rounded` rules that put particles into reservoir and
 //!   handshake cells;
+//! - [`Boundary`], [`Reactions`]: reservoir, wall or periodic ends, and the linear reactions
+//!   `0 -> A`, `A -> 0` of SPEC §10;
 //! - [`ParticleMethod`], [`ContinuumMethod`], [`Edge`], [`Crossings`]: the narrow interfaces
 //!   through which the coupler drives any particle or continuum method over a block of cells,
 //!   generic over the [`Conserved`] quantity (`f64` mass, or [`MassMomentum`] for trains);
@@ -24,6 +26,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod boundary;
 mod error;
 pub mod exp;
 mod fill;
@@ -36,6 +39,7 @@ mod spectrum;
 pub mod stats;
 pub mod system;
 
+pub use boundary::{Boundary, Reactions};
 pub use error::CoreError;
 pub use fill::Fill;
 pub use grid::Grid;

@@ -168,6 +168,14 @@ pub enum Edge<Q: Conserved = f64> {
     Transfer(Q),
 }
 
+impl<Q: Conserved> Edge<Q> {
+    /// A wall: nothing crosses the end face (no Fick flux, no noise). It is the prescribed
+    /// transfer `0`, which a continuum method already treats as a no-flux (Neumann) end.
+    pub fn wall() -> Self {
+        Edge::Transfer(Q::default())
+    }
+}
+
 /// Which end of a block.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
@@ -253,13 +261,20 @@ pub trait ParticleMethod {
     /// in `0..Q::OBSERVABLES`. Returns `false` if a sample is not valid (an empty train has
     /// no velocity).
     fn observe(&self, out: &mut [f64], stride: usize) -> bool;
-    /// Advance one step with the reservoirs in states `left` and `right` beyond the ends.
+    /// Advance one step with the reservoirs in states `left` and `right` beyond the ends
+    /// (the state beyond a wall end is not read).
     fn step<R: Rng + ?Sized>(
         &mut self,
         left: <Self::Q as Conserved>::State,
         right: <Self::Q as Conserved>::State,
         rng: &mut R,
     ) -> Crossings<Self::Q>;
+    /// What the reactions of the last step created and destroyed in the block,
+    /// `(created, destroyed)` (both zero for a method without reactions). With them,
+    /// `content' = content + in - out + created - destroyed`.
+    fn reacted(&self) -> (Self::Q, Self::Q) {
+        (Self::Q::default(), Self::Q::default())
+    }
 }
 
 /// A continuum method over a block of `cells()` cells.
@@ -291,4 +306,10 @@ pub trait ContinuumMethod {
     ) -> (Self::Q, Self::Q);
     /// How many times a cell was found negative after a step (SPEC §3).
     fn negative_events(&self) -> u64;
+    /// What the reaction term of the last step created and destroyed in the block,
+    /// `(created, destroyed)`, both non-negative (zero without reactions). With them,
+    /// `content' = content + left + right + created - destroyed` to round-off.
+    fn reacted(&self) -> (Self::Q, Self::Q) {
+        (Self::Q::default(), Self::Q::default())
+    }
 }

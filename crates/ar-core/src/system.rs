@@ -6,7 +6,7 @@
 //! [`TrainSystem::validate`] check everything once; errors name the [`Param`] and the
 //! limit, and a front end maps the parameter to the key its user wrote.
 
-use crate::{Fill, Grid};
+use crate::{Boundary, Fill, Grid, Reactions};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use thiserror::Error;
@@ -85,6 +85,16 @@ pub enum Param {
     LeftVelocity,
     /// Velocity of the right platform.
     RightVelocity,
+    /// What lies beyond the left end (reservoir, wall, periodic).
+    LeftBoundary,
+    /// What lies beyond the right end.
+    RightBoundary,
+    /// The uniform initial density of a domain whose mass no reservoir fixes.
+    InitialDensity,
+    /// The creation rate `k1` of `0 -> A`.
+    CreationRate,
+    /// The degradation rate `k2` of `A -> 0`.
+    DegradationRate,
 }
 
 impl Param {
@@ -101,6 +111,11 @@ impl Param {
             Param::RightPassengers => "physics.right_passengers",
             Param::LeftVelocity => "physics.left_velocity",
             Param::RightVelocity => "physics.right_velocity",
+            Param::LeftBoundary => "physics.left_boundary",
+            Param::RightBoundary => "physics.right_boundary",
+            Param::InitialDensity => "physics.initial_density",
+            Param::CreationRate => "physics.creation_rate",
+            Param::DegradationRate => "physics.degradation_rate",
         }
     }
 }
@@ -144,6 +159,14 @@ pub enum SystemError {
         step_max: f64,
         /// `D step / dx^2` (trains: `step / (2 tau)`).
         lambda: f64,
+    },
+    /// A parameter that this system needs was not given.
+    #[error("{} is required: {reason}", param.key())]
+    Missing {
+        /// The parameter.
+        param: Param,
+        /// Why it is needed.
+        reason: &'static str,
     },
     /// A combination of settings that has no meaning (the message names the keys).
     #[error("{0}")]
@@ -321,9 +344,68 @@ pub struct DiffusionSystem {
     pub dt: f64,
     /// Methods and coupling.
     pub layout: Layout,
+    /// What lies beyond the left and right ends (SPEC §10; default two reservoirs). The
+    /// density of a non-reservoir end is not read.
+    #[serde(default, skip_serializing_if = "two_reservoirs")]
+    pub boundaries: [Boundary; 2],
+    /// Uniform initial density: required where no reservoir and no degradation fix the
+    /// mass; otherwise optional (the start is then the linear profile between two
+    /// reservoirs, see [`DiffusionSystem::initial_profile`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_density: Option<f64>,
+    /// The linear reactions `0 -> A`, `A -> 0` (default none).
+    #[serde(default, skip_serializing_if = "no_reactions")]
+    pub reactions: Reactions,
+}
+
+fn two_reservoirs(b: &[Boundary; 2]) -> bool {
+    *b == [Boundary::Reservoir; 2]
+}
+
+fn no_reactions(r: &Reactions) -> bool {
+    !r.is_active()
 }
 
 impl DiffusionSystem {
+    /// Whether the domain is a ring (both ends periodic).
+    pub fn is_periodic(&self) -> bool {
+        self.boundaries == [Boundary::Periodic; 2]
+    }
+
+    /// Whether end `side` (0 left, 1 right) is a reservoir.
+    pub fn has_reservoir(&self, side: usize) -> bool {
+        self.boundaries[side] == Boundary::Reservoir
+    }
+
+    /// A closed system: no reservoir and no reactions, so the total mass is conserved
+    /// exactly and the stationary law is conditional on it (SPEC §10).
+    pub fn is_closed(&self) -> bool {
+        !self.has_reservoir(0) && !self.has_reservoir(1) && !self.reactions.is_active()
+    }
+
+    /// The density profile a run starts from: `initial_density` everywhere when given;
+    /// else the linear profile between two reservoirs ([`DiffusionSystem::linear_profile`]);
+    /// else the density of the one reservoir; else the reactions' `k1 / k2`.
+    pub fn initial_profile(&self) -> Vec<f64> {
+        let m = self.grid.cells;
+        if let Some(rho) = self.initial_density {
+            return vec![rho; m];
+        }
+        match (self.has_reservoir(0), self.has_reservoir(1)) {
+            (true, true) => self.linear_profile(),
+            (true, false) => vec![self.left_density; m],
+            (false, true) => vec![self.right_density; m],
+            (false, false) => vec![self.reactions.equilibrium_density().unwrap_or(0.0); m],
+        }
+    }
+
+    /// The walkers per cell of a closed system's exact uniform start, `initial_density dx`
+    /// rounded (validation checks that it is whole to `1e-9`).
+    pub fn initial_walkers(&self) -> Option<u64> {
+        let rho = self.initial_density?;
+        Some((rho * self.grid.dx()).round() as u64)
+    }
+
     /// `lambda = D dt / dx^2` of the particle step.
     pub fn lambda(&self) -> f64 {
         self.grid.lambda(self.diffusion, self.dt)
@@ -355,6 +437,7 @@ impl DiffusionSystem {
         non_negative(Param::LeftDensity, self.left_density)?;
         non_negative(Param::RightDensity, self.right_density)?;
         positive(Param::Dt, self.dt)?;
+        self.validate_ends()?;
         let l = &self.layout;
         l.validate(self.grid.cells, false)?;
         let dt_max = self.grid.dt_max(self.diffusion);
@@ -376,6 +459,50 @@ impl DiffusionSystem {
                     step: self.continuum_dt(),
                     step_max: dt_max,
                     lambda: lc,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of SPEC §10: ends, rates, the initial density.
+    fn validate_ends(&self) -> Result<(), SystemError> {
+        let [bl, br] = self.boundaries;
+        if (bl == Boundary::Periodic) != (br == Boundary::Periodic) {
+            return Err(SystemError::Inconsistent(format!(
+                "physics.left_boundary = \"{}\" and physics.right_boundary = \"{}\": periodic is both ends or neither",
+                bl.name(),
+                br.name()
+            )));
+        }
+        non_negative(Param::CreationRate, self.reactions.creation)?;
+        non_negative(Param::DegradationRate, self.reactions.degradation)?;
+        if self.is_periodic() && self.layout.noisy_faces.is_some() {
+            return Err(SystemError::Inconsistent(
+                "method.noisy_faces is not offered on a periodic domain".into(),
+            ));
+        }
+        match self.initial_density {
+            Some(rho) => non_negative(Param::InitialDensity, rho)?,
+            None if !self.has_reservoir(0)
+                && !self.has_reservoir(1)
+                && self.reactions.degradation == 0.0 =>
+            {
+                return Err(SystemError::Missing {
+                    param: Param::InitialDensity,
+                    reason: "no reservoir and no degradation fix the mass",
+                })
+            }
+            None => {}
+        }
+        if self.is_closed() && self.layout.particle != ParticleKind::None {
+            let rho = self.initial_density.unwrap_or(0.0);
+            let n = rho * self.grid.dx();
+            if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
+                return Err(SystemError::OutOfRange {
+                    param: Param::InitialDensity,
+                    value: rho,
+                    limit: "must give a whole number of walkers per cell (initial_density * dx) in a closed system",
                 });
             }
         }

@@ -40,6 +40,9 @@
 //!         coupling: Coupling::ParticlesFirst,
 //!         substeps: 1,
 //!     },
+//!     boundaries: Default::default(),
+//!     initial_density: None,
+//!     reactions: Default::default(),
 //! };
 //! let mut run = DiffusionRun::new(&sys, 1, 0).unwrap();
 //! let mut rngs = Streams::new(1, 0);

@@ -111,6 +111,9 @@ fn diffusion(
             coupling,
             substeps,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     sys.validate().unwrap();
     sys

@@ -50,6 +50,9 @@ fn system(
             coupling,
             substeps: if reflux { k } else { 1 },
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -23,6 +23,9 @@ pub enum ParticleError {
         /// The offending density.
         value: f64,
     },
+    /// One end periodic and the other not.
+    #[error("left_boundary and right_boundary: periodic is both ends or neither")]
+    Periodic,
     /// An initial walker position outside the block `[0, cells dx)`.
     #[error("walker position {value} lies outside the block [0, {length})")]
     Position {

@@ -1,7 +1,7 @@
 //! Gaussian walkers: independent walkers at real positions, the article's particle method
 //! (docs/algorithms.md, "Gaussian walkers").
 
-use crate::walkers::FillSampler;
+use crate::walkers::{FillSampler, ReactionSamplers};
 use crate::{ParticleError, WalkerParams};
 use ar_core::normal::{fill_standard_normal, standard_normal};
 use ar_core::{Crossings, Fill, ParticleMethod, Side};
@@ -18,10 +18,24 @@ use serde::{Deserialize, Serialize};
 /// are discarded. Counts are binned after the move (cell `floor(x / dx)`, computed as
 /// `x * (1/dx)` and capped at `n - 1`).
 ///
+/// Ends (SPEC §10): a *wall* has no band and mirrors the walkers that cross it
+/// (`x -> -x` on the left, `x -> 2 L - x` on the right, repeated while a walker lies
+/// outside: the image construction of Brownian motion reflected at the wall, exact for one
+/// step); on a *ring* (both ends periodic) a walker that leaves re-enters at the other end,
+/// `x mod L`, and there are no bands. Only walkers that leave `[0, L)` take this path, so
+/// the loop over the others is unchanged.
+///
+/// Reactions (SPEC §10), after the move and the bands: every walker in the block dies with
+/// probability `p = 1 - exp(-k2 dt)` (drawn as geometric gaps between deaths in storage
+/// order, one uniform per death and one more), then each cell gains `Poisson(k1 dx dt)`
+/// walkers at positions uniform in the cell.
+///
 /// Draw order (value stability): one normal per block walker in storage order, then the
 /// left band cells `k = 0..nb` outwards (count, then per walker a uniform and a normal),
-/// then the right band likewise. Leavers are removed by stable compaction and joiners
-/// appended, so storage order is deterministic.
+/// then the right band likewise (reservoir ends only), then with reactions the death gaps
+/// and, cell by cell, the birth count and a uniform per birth. Leavers and the dead are
+/// removed by stable compaction, joiners and births appended, so storage order is
+/// deterministic.
 ///
 /// Serializes every walker position in storage order (the order of the normal draws), so a
 /// restored block continues with the same bits; the reservoir samplers are rebuilt.
@@ -39,6 +53,66 @@ pub struct GaussianWalkers {
     bins: Vec<[u64; LANES]>,
     left: FillSampler,
     right: FillSampler,
+    /// Deaths and births (`None` without reactions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reactions: Option<ReactionSamplers>,
+    /// `(created, destroyed)` of the last step (booked by the caller; not state).
+    #[serde(skip)]
+    reacted: (u64, u64),
+}
+
+/// What the move does with a walker that ends outside `[0, L)`.
+#[derive(Debug, Clone, Copy)]
+struct Ends {
+    length: f64,
+    left_wall: bool,
+    right_wall: bool,
+    ring: bool,
+}
+
+/// Where a walker that ended at `x` outside `[0, L)` (or at `-0.0`) goes.
+enum Settled {
+    Inside(f64),
+    LeftOut,
+    RightOut,
+}
+
+/// The largest double below `length` (a position that rounded up to `length`).
+fn below(length: f64) -> f64 {
+    f64::from_bits(length.to_bits() - 1)
+}
+
+impl Ends {
+    /// Mirror at walls, wrap on a ring, or leave. Out of the hot path: only walkers that
+    /// leave `[0, L)` come here.
+    #[cold]
+    fn settle(&self, x: f64) -> Settled {
+        let l = self.length;
+        if self.ring {
+            let y = x.rem_euclid(l);
+            // rem_euclid of a tiny negative x rounds to l.
+            return Settled::Inside(if y < l { y } else { below(l) });
+        }
+        let mut y = x;
+        loop {
+            if y < 0.0 {
+                if !self.left_wall {
+                    return Settled::LeftOut;
+                }
+                y = -y;
+            } else if y >= l {
+                if !self.right_wall {
+                    return Settled::RightOut;
+                }
+                y = 2.0 * l - y;
+                if y >= l {
+                    y = below(l);
+                }
+            } else {
+                return Settled::Inside(y);
+            }
+        }
+    }
 }
 
 /// Block walkers moved per chunk: their normals are drawn first in one tight loop.
@@ -116,9 +190,43 @@ impl GaussianWalkers {
             bins: Vec::new(),
             left: FillSampler::new(params.left_fill),
             right: FillSampler::new(params.right_fill),
+            reactions: ReactionSamplers::new(params.reactions, params.dx, params.dt),
+            reacted: (0, 0),
         };
         walkers.rebin();
         Ok(walkers)
+    }
+
+    /// A block with exactly `walkers` walkers in each cell, at positions uniform in the
+    /// cell (the uniform start of a closed system, SPEC §10).
+    ///
+    /// # Errors
+    /// As [`GaussianWalkers::from_positions`].
+    pub fn uniform<R: Rng + ?Sized>(
+        params: WalkerParams,
+        walkers: u64,
+        rng: &mut R,
+    ) -> Result<Self, ParticleError> {
+        params.validate()?;
+        let (dx, length) = (params.dx, params.length());
+        let mut positions = Vec::with_capacity(params.cells * walkers as usize);
+        for i in 0..params.cells {
+            for _ in 0..walkers {
+                let x = (i as f64 + rng.random::<f64>()) * dx;
+                positions.push(if x < length { x } else { below(length) });
+            }
+        }
+        Self::from_positions(params, positions)
+    }
+
+    fn ends(&self) -> Ends {
+        let p = &self.params;
+        Ends {
+            length: self.length,
+            left_wall: p.left_boundary == ar_core::Boundary::Wall,
+            right_wall: p.right_boundary == ar_core::Boundary::Wall,
+            ring: p.is_ring(),
+        }
     }
 
     /// The parameters the block was built with.
@@ -190,6 +298,8 @@ impl GaussianWalkers {
         F: FnMut(&mut R, &mut [f64], &mut N),
     {
         let (sigma, length, inv_dx, dx) = (self.sigma, self.length, self.inv_dx, self.params.dx);
+        let ends = self.ends();
+        let open = [self.params.is_open(0), self.params.is_open(1)];
         let cells = self.counts.len();
         // Row `cells` catches the x * (1/dx) that round up to `cells` (folded into the last
         // cell below). Sized here, not in the constructor alone, because a restored block
@@ -215,7 +325,8 @@ impl GaussianWalkers {
                 &mut positions[..start + len],
                 start,
                 z,
-                (sigma, length, inv_dx),
+                (sigma, inv_dx),
+                &ends,
                 bins,
                 kept,
             );
@@ -231,6 +342,9 @@ impl GaussianWalkers {
         // Reservoir bands: band cell k spans [-(k+1) dx, -k dx) on the left and
         // [L + k dx, L + (k+1) dx) on the right.
         for (side, g) in [(0, left), (1, right)] {
+            if !open[side] {
+                continue;
+            }
             let sampler = if side == 0 {
                 &mut self.left
             } else {
@@ -268,7 +382,53 @@ impl GaussianWalkers {
         let spill: u64 = bins[cells].iter().sum();
         bins[cells] = [0; LANES];
         self.counts[cells - 1] += spill;
+        if self.reactions.is_some() {
+            self.react(rng);
+        }
         out
+    }
+
+    /// Deaths (geometric gaps in storage order), then births cell by cell.
+    fn react<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let Some(r) = &mut self.reactions else {
+            return;
+        };
+        let total = self.positions.len() as u64;
+        let mut died = 0;
+        let first = r.survivors_before_death(rng);
+        if first < total {
+            let (mut read, mut write) = (first as usize, first as usize);
+            let total = total as usize;
+            while read < total {
+                // `read` dies.
+                let x = self.positions[read];
+                let c = ((x * self.inv_dx) as usize).min(self.counts.len() - 1);
+                self.counts[c] -= 1;
+                died += 1;
+                let gap = r.survivors_before_death(rng);
+                let start = read + 1;
+                let end = start
+                    .saturating_add(usize::try_from(gap).unwrap_or(usize::MAX))
+                    .min(total);
+                self.positions.copy_within(start..end, write);
+                write += end - start;
+                read = end;
+            }
+            self.positions.truncate(write);
+        }
+        let (dx, length) = (self.params.dx, self.length);
+        let mut born = 0;
+        for (i, c) in self.counts.iter_mut().enumerate() {
+            let b = r.births(rng);
+            for _ in 0..b {
+                let x = (i as f64 + rng.random::<f64>()) * dx;
+                self.positions
+                    .push(if x < length { x } else { below(length) });
+            }
+            *c += b;
+            born += b;
+        }
+        self.reacted = (born, died);
     }
 }
 
@@ -282,10 +442,12 @@ fn move_chunk(
     block: &mut [f64],
     start: usize,
     z: &mut [f64],
-    (sigma, length, inv_dx): (f64, f64, f64),
+    (sigma, inv_dx): (f64, f64),
+    ends: &Ends,
     bins: &mut [[u64; LANES]],
     mut kept: usize,
 ) -> (usize, u64, u64) {
+    let length = ends.length;
     let (mut left_out, mut right_out) = (0, 0);
     // First the new positions, in place of the normals: a loop over two slices that the
     // compiler vectorises, and the loop below then reads one slice without bounds checks.
@@ -304,15 +466,17 @@ fn move_chunk(
                 block[kept] = x;
                 kept += 1;
                 bins[cell_index(x, inv_dx)][$lane] += 1;
-            } else if x < 0.0 {
-                left_out += 1;
-            } else if x >= length {
-                right_out += 1;
             } else {
-                // -0.0: inside the block, like +0.0.
-                block[kept] = x;
-                kept += 1;
-                bins[0][$lane] += 1;
+                // Outside [0, L), or -0.0 (inside, like +0.0): walls and rings keep it.
+                match ends.settle(x) {
+                    Settled::Inside(y) => {
+                        block[kept] = y;
+                        kept += 1;
+                        bins[cell_index(y.max(0.0), inv_dx)][$lane] += 1;
+                    }
+                    Settled::LeftOut => left_out += 1,
+                    Settled::RightOut => right_out += 1,
+                }
             }
         };
     }
@@ -385,6 +549,10 @@ impl ParticleMethod for GaussianWalkers {
     /// (negative or NaN densities send no walkers, as [`Fill::sample`]).
     fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
         self.step_counts(left, right, rng).as_f64()
+    }
+
+    fn reacted(&self) -> (f64, f64) {
+        (self.reacted.0 as f64, self.reacted.1 as f64)
     }
 }
 

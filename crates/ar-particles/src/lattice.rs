@@ -1,7 +1,7 @@
 //! Lattice walkers: integer cell counts, one multinomial draw per cell and step
 //! (docs/algorithms.md, "Lattice walkers").
 
-use crate::walkers::{heads, BinomialTable, FillSampler};
+use crate::walkers::{heads, BinomialTable, FillSampler, ReactionSamplers};
 use crate::{ParticleError, WalkerParams};
 use ar_core::{Crossings, Fill, ParticleMethod, Side};
 use rand::Rng;
@@ -22,8 +22,20 @@ use serde::{Deserialize, Serialize};
 /// beyond), and its mean is exactly the explicit finite-difference scheme:
 /// `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
 ///
-/// Draw order (part of the value-stability contract): `E_L`, `E_R`, then `H_i, R_i` for
-/// `i = 0..n`; a draw whose count is `0` is skipped.
+/// Ends (SPEC §10): at a *wall* nothing is injected and the walkers that would hop out
+/// through it stay in the end cell (`N_0' = N_0 - R_0 + L_1` on the left); on a *ring*
+/// (both ends periodic) `L_0` arrives in the last cell and `R_{n-1}` in the first, and
+/// nothing is injected.
+///
+/// Reactions (SPEC §10), after the hops, cell by cell: `D_i ~ Bin(N_i', 1 - exp(-k2 dt))`
+/// walkers die, then `B_i ~ Poisson(k1 dx dt)` are born; `N_i'' = N_i' - D_i + B_i`. Both
+/// laws preserve a product-Poisson state, so with Poisson reservoirs the stationary law
+/// stays product-Poisson at any `dt`. The cost is one binomial and one Poisson draw more
+/// per cell-step, and nothing without reactions.
+///
+/// Draw order (part of the value-stability contract): `E_L`, `E_R` (reservoir ends only),
+/// then `H_i, R_i` for `i = 0..n`, then with reactions `D_i, B_i` for `i = 0..n`; a draw
+/// whose count or mean is `0` is skipped.
 ///
 /// Serializes its parameters, counts and the probabilities of its binomial tables; the
 /// cached samplers are rebuilt on restore and draw the same bits (see `FillSampler` and
@@ -39,6 +51,12 @@ pub struct LatticeWalkers {
     half: BinomialTable,
     left: FillSampler,
     right: FillSampler,
+    /// Deaths and births (`None` without reactions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reactions: Option<ReactionSamplers>,
+    /// `(created, destroyed)` of the last step (booked by the caller; not state).
+    #[serde(skip)]
+    reacted: (u64, u64),
 }
 
 impl LatticeWalkers {
@@ -104,7 +122,19 @@ impl LatticeWalkers {
             half: BinomialTable::new(0.5),
             left: FillSampler::new(params.left_fill),
             right: FillSampler::new(params.right_fill),
+            reactions: ReactionSamplers::new(params.reactions, params.dx, params.dt),
+            reacted: (0, 0),
         })
+    }
+
+    /// A block whose cell `i` holds exactly `walkers` walkers (the uniform start of a
+    /// closed system, SPEC §10).
+    ///
+    /// # Errors
+    /// As [`LatticeWalkers::from_counts`].
+    pub fn uniform(params: WalkerParams, walkers: u64) -> Result<Self, ParticleError> {
+        params.validate()?;
+        Self::from_counts(params, vec![walkers; params.cells])
     }
 
     /// The parameters the block was built with.
@@ -175,6 +205,10 @@ impl ParticleMethod for LatticeWalkers {
     fn step<R: Rng + ?Sized>(&mut self, left: f64, right: f64, rng: &mut R) -> Crossings {
         self.step_counts(left, right, rng).as_f64()
     }
+
+    fn reacted(&self) -> (f64, f64) {
+        (self.reacted.0 as f64, self.reacted.1 as f64)
+    }
 }
 
 impl LatticeWalkers {
@@ -185,8 +219,17 @@ impl LatticeWalkers {
         right: f64,
         rng: &mut R,
     ) -> Crossings<u64> {
-        let e_l = self.inject(Side::Left, left, rng);
-        let e_r = self.inject(Side::Right, right, rng);
+        let (open_l, open_r) = (self.params.is_open(0), self.params.is_open(1));
+        let e_l = if open_l {
+            self.inject(Side::Left, left, rng)
+        } else {
+            0
+        };
+        let e_r = if open_r {
+            self.inject(Side::Right, right, rng)
+        } else {
+            0
+        };
         // One pass, in place: cell i-1 is final once L_i is known. `arrive` is R_{i-1},
         // `pending` is stay_{i-1} + R_{i-2}, waiting for L_i.
         let mut arrive = e_l;
@@ -206,12 +249,41 @@ impl LatticeWalkers {
             arrive = r;
         }
         let last = self.counts.len() - 1;
-        self.counts[last] = pending + e_r;
-        Crossings {
+        let mut out = Crossings {
             left_in: e_l,
             left_out,
             right_in: e_r,
             right_out: arrive,
+        };
+        if self.params.is_ring() {
+            // L_0 arrives in the last cell, R_{n-1} in the first.
+            self.counts[last] = pending + left_out;
+            self.counts[0] += arrive;
+            out.left_out = 0;
+            out.right_out = 0;
+        } else {
+            self.counts[last] = pending + if open_r { e_r } else { arrive };
+            if !open_r {
+                // Reflected at the right wall: R_{n-1} stays.
+                out.right_out = 0;
+            }
+            if !open_l {
+                // Reflected at the left wall: L_0 stays.
+                self.counts[0] += left_out;
+                out.left_out = 0;
+            }
         }
+        if let Some(react) = &mut self.reactions {
+            let (mut born, mut died) = (0, 0);
+            for c in &mut self.counts {
+                let d = react.deaths(*c, rng);
+                let b = react.births(rng);
+                *c = *c - d + b;
+                died += d;
+                born += b;
+            }
+            self.reacted = (born, died);
+        }
+        out
     }
 }

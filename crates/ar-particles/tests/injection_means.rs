@@ -15,6 +15,7 @@ fn injection_mean(fill: Fill, g_dx: f64, lambda: f64, draws: u64) -> (f64, f64) 
         dt: lambda * dx * dx,
         left_fill: fill,
         right_fill: fill,
+        ..WalkerParams::default()
     };
     let mut rng = stream(9, 0, Component::Other(1));
     let mut sum = 0.0;

@@ -21,6 +21,22 @@
 //! The mass that entered through a Density face is then `lambda dx (g - (rho_0 + x_0)/2) +
 //! J^noise_0`, the average of the old and new Fick transfers plus the noise, and
 //! `mass' - mass = left + right` holds to unbiased round-off.
+//!
+//! **Reactions** (SPEC §10): the degradation `-k2 rho` is taken at `theta = 1/2` like the
+//! diffusion, half at each time level, so its new-level half `a = k2 dt / 2` sits in the
+//! matrix, `((1 + a) I - h Lap) rho' = ((1 - a) I + h Lap) rho + k1 dt + noise`; the
+//! creation `k1 dt` and the chemical Langevin noise `sqrt(dt (k1 + k2 max(0, rho)) / dx) xi`
+//! (old state) go into the right-hand side. The write-back then subtracts `a x_i` as well.
+//! With this choice the reaction part alone has the exact Poisson variance `rho / dx` at
+//! any `dt`, as the diffusion part has (`(rho / dx) I` stays the stationary covariance of a
+//! uniform state).
+//!
+//! **Ring** (periodic block): the seam face between the last and the first cell is an
+//! ordinary face. Its old-level half transfer plus noise enters as a prescribed transfer
+//! at both ends; the matrix is the Neumann matrix `T` plus `h w w^T`, `w = e_0 - e_{n-1}`,
+//! solved by Sherman–Morrison with `z = T^{-1} w` kept from construction:
+//! `x = y - h (w.y) / (1 + h w.z) z`, `y = T^{-1} r`; the write-back carries the
+//! new-level seam transfer `h dx (x_{n-1} - x_0)` into cell 0 and out of the last cell.
 
 use crate::noise::{face_noise, FaceMask};
 use crate::params::Coeffs;
@@ -40,6 +56,8 @@ pub(crate) struct CrankNicolson {
     /// Indexed by [`combination`].
     factors: [Factor; 4],
     scratch: Vec<f64>,
+    /// A ring's `z = T^{-1} (e_0 - e_{n-1})` with the Neumann factor.
+    ring: Option<Vec<f64>>,
 }
 
 /// Index of the factor for the end-face kinds of `left` and `right`.
@@ -49,41 +67,67 @@ fn combination(left: Edge, right: Edge) -> usize {
 }
 
 impl CrankNicolson {
-    /// The solver for `n >= 1` cells and `lambda = D dt / dx^2`.
-    pub(crate) fn new(n: usize, lambda: f64) -> Self {
+    /// The solver for `n >= 1` cells, `lambda = D dt / dx^2`, the implicit degradation
+    /// half `a = k2 dt / 2`, and whether the block is a ring.
+    pub(crate) fn new(n: usize, lambda: f64, a: f64, ring: bool) -> Self {
         let h = 0.5 * lambda;
-        let factors = [0, 1, 2, 3].map(|c| Factor::crank_nicolson(n, h, c & 1 == 0, c & 2 == 0));
+        let factors = [0, 1, 2, 3].map(|c| Factor::crank_nicolson(n, h, a, c & 1 == 0, c & 2 == 0));
+        let ring = ring.then(|| {
+            let mut z = vec![0.0; n];
+            z[0] += 1.0;
+            z[n - 1] -= 1.0;
+            factors[3].solve(&mut z);
+            z
+        });
         Self {
             factors,
             scratch: vec![0.0; n],
+            ring,
         }
     }
 
     /// Advance `rho` (length `n`) one step. Returns the transfers into the block through the
-    /// left and right end faces and the number of cells negative afterwards.
+    /// left and right end faces and the number of cells negative afterwards. With `REACT`,
+    /// `react[i]` is the reaction part of the right-hand side of cell `i` (`k1 dt - a rho_i`
+    /// plus its noise) and is overwritten by the cell's whole reaction change (that minus
+    /// `a rho_i'`). A ring takes the seam transfer as a Transfer at both ends.
     #[inline(always)]
-    pub(crate) fn step<M: FaceMask, R: Rng + ?Sized>(
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn step<M: FaceMask, R: Rng + ?Sized, const REACT: bool>(
         &mut self,
         rho: &mut [f64],
         k: &Coeffs,
         mask: &M,
         left: Edge,
         right: Edge,
+        react: &mut [f64],
         rng: &mut R,
     ) -> (f64, f64, u64) {
         let factor = &self.factors[combination(left, right)];
-        step(rho, &mut self.scratch, factor, k, mask, (left, right), rng)
+        let ring = self.ring.as_deref();
+        step::<M, R, REACT>(
+            rho,
+            &mut self.scratch,
+            factor,
+            k,
+            mask,
+            (left, right),
+            (react, ring),
+            rng,
+        )
     }
 }
 
 #[inline(always)]
-fn step<M: FaceMask, R: Rng + ?Sized>(
+#[allow(clippy::too_many_arguments)]
+fn step<M: FaceMask, R: Rng + ?Sized, const REACT: bool>(
     rho: &mut [f64],
     scratch: &mut [f64],
     factor: &Factor,
     k: &Coeffs,
     mask: &M,
     (left, right): (Edge, Edge),
+    (react, ring): (&mut [f64], Option<&[f64]>),
     rng: &mut R,
 ) -> (f64, f64, u64) {
     let n = rho.len();
@@ -127,7 +171,10 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
             } else if mask.noisy(i) {
                 gf += face_noise(amp, a, b, rng);
             }
-            let r = a + (g_left - gf) * inv_dx;
+            let mut r = a + (g_left - gf) * inv_dx;
+            if REACT {
+                r += react[i - 1];
+            }
             rho[i - 1] = r;
             let p = pivots[i - 1];
             y_prev = r * p.inv + p.h_inv * y_prev;
@@ -148,7 +195,10 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
         }
         Edge::Transfer(t) => -t,
     };
-    let r = a + (g_left - g_right) * inv_dx;
+    let mut r = a + (g_left - g_right) * inv_dx;
+    if REACT {
+        r += react[n - 1];
+    }
     rho[n - 1] = r;
     let p = pivots[n - 1];
     let mut x = r * p.inv + p.h_inv * y_prev;
@@ -160,25 +210,46 @@ fn step<M: FaceMask, R: Rng + ?Sized>(
         y[i] = x;
     }
 
-    // Conservative write-back: rho' = r + divergence of the new-level half Fick transfers.
+    // A ring: Sherman–Morrison for the seam coupling h w w^T, w = e_0 - e_{n-1}.
+    let mut f_seam = 0.0;
+    if let Some(z) = ring {
+        let h = hd * inv_dx;
+        let c = h * (y[0] - y[n - 1]) / (1.0 + h * (z[0] - z[n - 1]));
+        for (yi, zi) in y.iter_mut().zip(z) {
+            *yi -= c * zi;
+        }
+        f_seam = hd * (y[n - 1] - y[0]);
+    }
+
+    // Conservative write-back: rho' = r + divergence of the new-level half Fick transfers
+    // (minus the new-level degradation half).
     let f_first = match left {
         Edge::Density(_) => -hd * y[0],
-        Edge::Transfer(_) => 0.0,
+        Edge::Transfer(_) => f_seam,
     };
     let f_last = match right {
         Edge::Density(_) => hd * y[n - 1],
-        Edge::Transfer(_) => 0.0,
+        Edge::Transfer(_) => f_seam,
     };
+    let ak = k.half_k2_dt;
     let mut f_left = f_first;
     let mut negative = 0u64;
     for i in 1..n {
         let f = hd * (y[i - 1] - y[i]);
-        let new = rho[i - 1] + (f_left - f) * inv_dx;
+        let mut new = rho[i - 1] + (f_left - f) * inv_dx;
+        if REACT {
+            new -= ak * y[i - 1];
+            react[i - 1] -= ak * y[i - 1];
+        }
         rho[i - 1] = new;
         negative += u64::from(new < 0.0);
         f_left = f;
     }
-    let new = rho[n - 1] + (f_left - f_last) * inv_dx;
+    let mut new = rho[n - 1] + (f_left - f_last) * inv_dx;
+    if REACT {
+        new -= ak * y[n - 1];
+        react[n - 1] -= ak * y[n - 1];
+    }
     rho[n - 1] = new;
     negative += u64::from(new < 0.0);
 

@@ -1,7 +1,8 @@
 use crate::crank_nicolson::CrankNicolson;
-use crate::noise::{AllFaces, MaskKind, NoFaces, SomeFaces};
+use crate::noise::{face_noise, AllFaces, FaceMask, MaskKind, NoFaces, SomeFaces};
 use crate::params::Coeffs;
 use crate::{explicit, DiffusionParams, SpdeError};
+use ar_core::normal::fill_standard_normal;
 use ar_core::system::Scheme;
 use ar_core::{ContinuumMethod, Edge};
 use rand::Rng;
@@ -27,6 +28,10 @@ pub struct Diffusion {
     /// `Some` for the Crank–Nicolson scheme.
     cn: Option<CrankNicolson>,
     negative: u64,
+    /// Scratch of the reaction term, one value per cell (empty without reactions).
+    react: Vec<f64>,
+    /// `(created, destroyed)` of the last step.
+    reacted: (f64, f64),
 }
 
 /// The serialized form of [`Diffusion`]: what the step reads that is not rebuilt.
@@ -84,16 +89,28 @@ impl Diffusion {
         if let Some((cell, &value)) = initial.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(SpdeError::NonFiniteInitial { cell, value });
         }
+        let coeffs = Coeffs::new(&params);
         let cn = match params.scheme {
             Scheme::Explicit => None,
-            Scheme::CrankNicolson => Some(CrankNicolson::new(params.cells, params.lambda())),
+            Scheme::CrankNicolson => Some(CrankNicolson::new(
+                params.cells,
+                params.lambda(),
+                coeffs.half_k2_dt,
+                params.periodic,
+            )),
         };
         Ok(Self {
-            coeffs: Coeffs::new(&params),
             mask: MaskKind::of(&params.noisy),
             rho: initial.to_vec(),
             cn,
             negative: 0,
+            react: if coeffs.react {
+                vec![0.0; params.cells]
+            } else {
+                Vec::new()
+            },
+            reacted: (0.0, 0.0),
+            coeffs,
             params,
         })
     }
@@ -135,6 +152,107 @@ impl Diffusion {
     }
 }
 
+impl Diffusion {
+    /// The step for one noise mask: the reaction term's old-state part, the seam of a ring,
+    /// then the scheme's step.
+    #[inline(always)]
+    fn step_masked<M: FaceMask, R: Rng + ?Sized>(
+        &mut self,
+        mask: &M,
+        left: Edge,
+        right: Edge,
+        rng: &mut R,
+    ) -> (f64, f64) {
+        let k = self.coeffs;
+        let react = k.react;
+        if react {
+            // Explicit: all of -k2 rho at the old level; Crank-Nicolson: half of it (the
+            // other half is in the matrix).
+            let death = if self.cn.is_some() {
+                k.half_k2_dt
+            } else {
+                k.k2_dt
+            };
+            reaction_rhs(&self.rho, &k, death, &mut self.react, rng);
+        }
+        let (left, right) = if self.params.periodic {
+            // The seam face between the last and the first cell, old state: the whole
+            // transfer (explicit) or its old-level half (Crank-Nicolson) plus its noise,
+            // prescribed at both ends.
+            let n = self.rho.len();
+            let (a, b) = (self.rho[n - 1], self.rho[0]);
+            let fick = if self.cn.is_some() {
+                k.half_lambda_dx
+            } else {
+                k.lambda_dx
+            };
+            let mut j = fick * (a - b);
+            if mask.noisy(0) {
+                j += face_noise(k.amp, a, b, rng);
+            }
+            (Edge::Transfer(j), Edge::Transfer(-j))
+        } else {
+            (left, right)
+        };
+        let rho = &mut self.rho[..];
+        let (l, r, mut negative) = match (&mut self.cn, react) {
+            (None, _) => explicit::step(rho, &k, mask, left, right, rng),
+            (Some(cn), false) => cn.step::<M, R, false>(rho, &k, mask, left, right, &mut [], rng),
+            (Some(cn), true) => {
+                cn.step::<M, R, true>(rho, &k, mask, left, right, &mut self.react, rng)
+            }
+        };
+        if react {
+            if self.cn.is_none() {
+                for (x, d) in rho.iter_mut().zip(&self.react) {
+                    *x += d;
+                }
+            }
+            negative = rho.iter().map(|&x| u64::from(x < 0.0)).sum();
+            let (mut up, mut down) = (0.0, 0.0);
+            for &d in &self.react {
+                if d > 0.0 {
+                    up += d;
+                } else {
+                    down -= d;
+                }
+            }
+            let dx = self.params.dx;
+            self.reacted = (up * dx, down * dx);
+        }
+        self.negative += negative;
+        if self.params.periodic {
+            (0.0, 0.0)
+        } else {
+            (l, r)
+        }
+    }
+}
+
+/// The reaction part of the update from the old state (SPEC §10, chemical Langevin, Itô):
+/// `out_i = k1 dt - death rho_i + sqrt(dt / dx) sqrt(k1 + k2 max(0, rho_i)) xi_i`, one
+/// standard normal per cell in cell order (`death = k2 dt` explicit, `k2 dt / 2`
+/// Crank–Nicolson); without reaction noise (a deterministic continuum) no draws.
+fn reaction_rhs<R: Rng + ?Sized>(
+    rho: &[f64],
+    k: &Coeffs,
+    death: f64,
+    out: &mut [f64],
+    rng: &mut R,
+) {
+    if !k.react_noise {
+        for (o, &r) in out.iter_mut().zip(rho) {
+            *o = k.k1_dt - death * r;
+        }
+        return;
+    }
+    fill_standard_normal(rng, out);
+    for (o, &r) in out.iter_mut().zip(rho) {
+        let noise = k.react_amp * (k.k1 + k.k2 * r.max(0.0)).sqrt() * *o;
+        *o = k.k1_dt - death * r + noise;
+    }
+}
+
 impl ContinuumMethod for Diffusion {
     type Q = f64;
 
@@ -169,27 +287,28 @@ impl ContinuumMethod for Diffusion {
         true
     }
 
-    /// One step of `dt` with `left` and `right` beyond the end faces (see the crate docs).
+    /// One step of `dt` with `left` and `right` beyond the end faces (see the crate docs;
+    /// a ring reads neither and returns `(0, 0)`).
     ///
-    /// Draws one standard normal per noisy face whose edge is not a Transfer, in face order
-    /// `0..=cells`; a deterministic block draws nothing.
+    /// Draws, in this order: with noisy reactions one standard normal per cell `0..cells`; on a
+    /// ring the seam face's normal if it is noisy; one standard normal per noisy face whose
+    /// edge is not a Transfer, in face order `0..=cells`. A deterministic block without
+    /// reactions draws nothing.
     fn step<R: Rng + ?Sized>(&mut self, left: Edge, right: Edge, rng: &mut R) -> (f64, f64) {
-        let rho = &mut self.rho[..];
-        let k = &self.coeffs;
-        let (l, r, negative) = match (&mut self.cn, self.mask) {
-            (None, MaskKind::None) => explicit::step(rho, k, &NoFaces, left, right, rng),
-            (None, MaskKind::All) => explicit::step(rho, k, &AllFaces, left, right, rng),
-            (None, MaskKind::Some) => {
-                explicit::step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng)
+        match self.mask {
+            MaskKind::None => self.step_masked(&NoFaces, left, right, rng),
+            MaskKind::All => self.step_masked(&AllFaces, left, right, rng),
+            MaskKind::Some => {
+                let noisy = std::mem::take(&mut self.params.noisy);
+                let out = self.step_masked(&SomeFaces(&noisy), left, right, rng);
+                self.params.noisy = noisy;
+                out
             }
-            (Some(cn), MaskKind::None) => cn.step(rho, k, &NoFaces, left, right, rng),
-            (Some(cn), MaskKind::All) => cn.step(rho, k, &AllFaces, left, right, rng),
-            (Some(cn), MaskKind::Some) => {
-                cn.step(rho, k, &SomeFaces(&self.params.noisy), left, right, rng)
-            }
-        };
-        self.negative += negative;
-        (l, r)
+        }
+    }
+
+    fn reacted(&self) -> (f64, f64) {
+        self.reacted
     }
 
     fn negative_events(&self) -> u64 {

@@ -28,6 +28,14 @@ pub enum SpdeError {
         /// `D dt / dx^2`.
         lambda: f64,
     },
+    /// A reaction rate that is negative or not finite.
+    #[error("{key} = {value} must be non-negative and finite")]
+    NegativeRate {
+        /// `creation_rate` or `degradation_rate`.
+        key: &'static str,
+        /// The offending value.
+        value: f64,
+    },
     /// The noise mask must hold one flag per local face (`cells + 1`).
     #[error("noisy has {got} face flags; a block of {cells} cells has {} faces", cells + 1)]
     NoiseMaskLength {

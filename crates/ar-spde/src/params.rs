@@ -1,5 +1,6 @@
 use crate::SpdeError;
 use ar_core::system::Scheme;
+use ar_core::Reactions;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of one continuum diffusion block (SPEC §3, docs/algorithms.md "Continuum
@@ -22,7 +23,20 @@ pub struct DiffusionParams {
     /// Noise flag of every local face `0..=cells` (length `cells + 1`): face `f` carries the
     /// white flux noise iff `noisy[f]` (from `Layout::face_is_noisy` of its global number).
     /// An end face whose edge is [`Edge::Transfer`](ar_core::Edge::Transfer) never does.
+    /// On a ring `noisy[0]` is the seam face between the last and the first cell and
+    /// `noisy[cells]` is not read.
     pub noisy: Vec<bool>,
+    /// A ring: the last cell's right neighbour is the first cell, through an ordinary face
+    /// (the seam, local face `0`); the step's edges are then not read (SPEC §10).
+    #[serde(default)]
+    pub periodic: bool,
+    /// The chemical Langevin reaction term of `0 -> A`, `A -> 0` (SPEC §10).
+    #[serde(default)]
+    pub reactions: Reactions,
+    /// Whether the reaction term carries its noise (a stochastic continuum) or is the mean
+    /// rate alone (a deterministic one).
+    #[serde(default)]
+    pub reaction_noise: bool,
 }
 
 impl Default for DiffusionParams {
@@ -43,6 +57,9 @@ impl DiffusionParams {
             dt,
             scheme,
             noisy: vec![true; cells + 1],
+            periodic: false,
+            reactions: Reactions::NONE,
+            reaction_noise: true,
         }
     }
 
@@ -55,7 +72,23 @@ impl DiffusionParams {
             dt,
             scheme,
             noisy: vec![false; cells + 1],
+            periodic: false,
+            reactions: Reactions::NONE,
+            reaction_noise: false,
         }
+    }
+
+    /// The same block closed into a ring.
+    pub fn ring(self) -> Self {
+        Self {
+            periodic: true,
+            ..self
+        }
+    }
+
+    /// The same block with the reaction term of `reactions`.
+    pub fn with_reactions(self, reactions: Reactions) -> Self {
+        Self { reactions, ..self }
     }
 
     /// `lambda = D dt / dx^2`.
@@ -108,6 +141,14 @@ impl DiffusionParams {
                 got: self.noisy.len(),
             });
         }
+        for (key, value) in [
+            ("creation_rate", self.reactions.creation),
+            ("degradation_rate", self.reactions.degradation),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SpdeError::NegativeRate { key, value });
+            }
+        }
         Ok(())
     }
 }
@@ -123,16 +164,43 @@ pub(crate) struct Coeffs {
     pub(crate) inv_dx: f64,
     /// Noise amplitude `sqrt(D dt / dx)` (see [`crate::noise::face_noise`]).
     pub(crate) amp: f64,
+    /// Whether the reaction term is on, and whether it draws noise.
+    pub(crate) react: bool,
+    pub(crate) react_noise: bool,
+    /// `k1 dt`: density created per step.
+    pub(crate) k1_dt: f64,
+    /// `k2 dt`: the explicit death term per unit density.
+    pub(crate) k2_dt: f64,
+    /// `k2 dt / 2`: the death term at each Crank–Nicolson time level.
+    pub(crate) half_k2_dt: f64,
+    /// `k1`, `k2` and the reaction noise amplitude `sqrt(dt / dx)` (0 without reaction
+    /// noise): the noise is `sqrt(dt / dx) sqrt(k1 + k2 max(0, rho)) xi`.
+    pub(crate) k1: f64,
+    pub(crate) k2: f64,
+    pub(crate) react_amp: f64,
 }
 
 impl Coeffs {
     pub(crate) fn new(p: &DiffusionParams) -> Self {
         let lambda_dx = p.diffusion * p.dt / p.dx;
+        let r = p.reactions;
         Self {
             lambda_dx,
             half_lambda_dx: 0.5 * lambda_dx,
             inv_dx: 1.0 / p.dx,
             amp: lambda_dx.sqrt(),
+            react: r.is_active(),
+            react_noise: r.is_active() && p.reaction_noise,
+            k1_dt: r.creation * p.dt,
+            k2_dt: r.degradation * p.dt,
+            half_k2_dt: 0.5 * r.degradation * p.dt,
+            k1: r.creation,
+            k2: r.degradation,
+            react_amp: if p.reaction_noise {
+                (p.dt / p.dx).sqrt()
+            } else {
+                0.0
+            },
         }
     }
 }

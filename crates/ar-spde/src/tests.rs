@@ -179,7 +179,15 @@ proptest! {
             .map(|f| match mask.0 { 0 => true, 1 => false, _ => (mask.1 >> (f % 64)) & 1 == 1 })
             .collect();
         let dt = lambda * dx * dx / diffusion;
-        let params = DiffusionParams { cells, dx, diffusion, dt, scheme, noisy };
+        let params = DiffusionParams {
+            cells,
+            dx,
+            diffusion,
+            dt,
+            scheme,
+            noisy,
+            ..DiffusionParams::default()
+        };
         let mut b = Diffusion::new(params, &initial[..cells]).unwrap();
         let mut r = stream(seed, 0, Component::Continuum);
         for &(left, right) in &edges {

@@ -40,6 +40,9 @@
 //!         coupling: Coupling::ParticlesFirst,
 //!         substeps: 1,
 //!     },
+//!     boundaries: Default::default(),
+//!     initial_density: None,
+//!     reactions: Default::default(),
 //! };
 //! let th = ar_theory::diffusion::diffusion(&sys).unwrap();
 //! assert!(th.residual < 1e-12);

@@ -9,6 +9,7 @@ fn unit(cells: usize, dt: f64, left_fill: Fill, right_fill: Fill) -> WalkerParam
         dt,
         left_fill,
         right_fill,
+        ..WalkerParams::default()
     }
 }
 
@@ -152,6 +153,7 @@ fn pinned_outputs_for_a_fixed_seed() {
         dt: 0.004,
         left_fill: Fill::Poisson,
         right_fill: Fill::Rounded,
+        ..WalkerParams::default()
     };
     let mut w =
         GaussianWalkers::new(p, &[100.0, 0.0, 50.0, 200.0, 10.0], Fill::Poisson, &mut rng).unwrap();

@@ -10,6 +10,7 @@ fn params(cells: usize, lambda: f64, left_fill: Fill, right_fill: Fill) -> Walke
         dt: lambda,
         left_fill,
         right_fill,
+        ..WalkerParams::default()
     }
 }
 
@@ -281,6 +282,7 @@ fn pinned_outputs_for_a_fixed_seed() {
         dt: 0.002,
         left_fill: Fill::Poisson,
         right_fill: Fill::Rounded,
+        ..WalkerParams::default()
     };
     let mut w = LatticeWalkers::new(
         p,

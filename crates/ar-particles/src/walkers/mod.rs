@@ -3,9 +3,11 @@
 
 mod btrs;
 mod params;
+mod reactions;
 mod sampler;
 
 pub use params::WalkerParams;
+pub(crate) use reactions::ReactionSamplers;
 pub(crate) use sampler::{heads, BinomialTable, FillSampler};
 
 #[cfg(test)]
@@ -16,6 +18,8 @@ mod gaussian_tests;
 mod lattice_tests;
 #[cfg(test)]
 mod props;
+#[cfg(test)]
+mod reaction_tests;
 
 /// Density `N / dx` of the end cell on `side`, computed as `N * (1/dx)` like
 /// [`write_densities`] (the coupler's ghost cell must see the very value it observes).

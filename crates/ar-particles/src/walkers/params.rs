@@ -1,10 +1,11 @@
 use crate::ParticleError;
-use ar_core::Fill;
+use ar_core::{Boundary, Fill, Reactions};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of a walker block (Gaussian or lattice walkers): `cells` cells of width `dx`,
-/// diffusion coefficient `D`, step `dt`, and the fill rule of the reservoir (or handshake)
-/// cell beyond each end face.
+/// diffusion coefficient `D`, step `dt`, what lies beyond each end face (a reservoir or
+/// handshake cell with its fill rule, a wall, or the other end of a ring), and the linear
+/// reactions that act after the hops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WalkerParams {
     /// Number of cells of the block.
@@ -19,6 +20,17 @@ pub struct WalkerParams {
     pub left_fill: Fill,
     /// Fill rule of the reservoir beyond the right end face.
     pub right_fill: Fill,
+    /// Beyond the left end face: a reservoir (or handshake cell, refilled every step by
+    /// `left_fill`), a wall (walkers are reflected), or periodic (with `right_boundary`
+    /// periodic too: the block is a ring).
+    #[serde(default)]
+    pub left_boundary: Boundary,
+    /// Beyond the right end face.
+    #[serde(default)]
+    pub right_boundary: Boundary,
+    /// Deaths and births after the hops (SPEC §10).
+    #[serde(default)]
+    pub reactions: Reactions,
 }
 
 impl Default for WalkerParams {
@@ -33,6 +45,9 @@ impl Default for WalkerParams {
             dt: 0.025 * dx * dx,
             left_fill: Fill::Poisson,
             right_fill: Fill::Poisson,
+            left_boundary: Boundary::Reservoir,
+            right_boundary: Boundary::Reservoir,
+            reactions: Reactions::NONE,
         }
     }
 }
@@ -65,8 +80,19 @@ impl WalkerParams {
         self.cells as f64 * self.dx
     }
 
+    /// Whether the block is a ring (both ends periodic).
+    pub fn is_ring(&self) -> bool {
+        self.left_boundary == Boundary::Periodic
+    }
+
+    /// Whether the end on the left (`0`) or right (`1`) is a reservoir refilled every step.
+    pub fn is_open(&self, side: usize) -> bool {
+        [self.left_boundary, self.right_boundary][side] == Boundary::Reservoir
+    }
+
     /// Checks shared by both methods: at least one cell; `dx`, `D`, `dt` positive and
-    /// finite; `lambda` finite.
+    /// finite; `lambda` finite; periodic at both ends or neither; reaction rates
+    /// non-negative and finite.
     pub(crate) fn validate(&self) -> Result<(), ParticleError> {
         if self.cells == 0 {
             return Err(ParticleError::OutOfRange {
@@ -85,6 +111,22 @@ impl WalkerParams {
                 value: self.dt,
                 limit: format!("gives a non-finite lambda = D dt / dx^2 = {lambda}"),
             });
+        }
+        if (self.left_boundary == Boundary::Periodic) != (self.right_boundary == Boundary::Periodic)
+        {
+            return Err(ParticleError::Periodic);
+        }
+        for (key, value) in [
+            ("creation_rate", self.reactions.creation),
+            ("degradation_rate", self.reactions.degradation),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ParticleError::OutOfRange {
+                    key,
+                    value,
+                    limit: "must be non-negative and finite".into(),
+                });
+            }
         }
         Ok(())
     }

@@ -42,6 +42,7 @@ fn case(lambda_max: f64) -> impl Strategy<Value = Case> {
                 dt: lambda * dx * dx,
                 left_fill: lf,
                 right_fill: rf,
+                ..WalkerParams::default()
             };
             (
                 Just(params),

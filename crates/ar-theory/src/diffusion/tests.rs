@@ -15,6 +15,9 @@ fn system(m: usize, lambda: f64, rho: (f64, f64), layout: Layout) -> DiffusionSy
         right_density: rho.1,
         dt: lambda * dx * dx,
         layout,
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 
