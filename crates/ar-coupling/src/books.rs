@@ -22,14 +22,37 @@ pub struct MassBalance {
     pub interface_to_continuum: f64,
     /// Mass carried from the continuum into the particle block.
     pub interface_to_particles: f64,
+    /// Mass the reactions created (walkers born; the positive part of the continuum's
+    /// reaction term, cell by cell).
+    #[serde(default)]
+    pub created: f64,
+    /// Mass the reactions destroyed.
+    #[serde(default)]
+    pub destroyed: f64,
 }
 
 impl MassBalance {
-    /// `current - initial - (in - out)`: zero to round-off when mass is conserved.
+    /// `current - initial - (in - out) - (created - destroyed)`: zero to round-off when the
+    /// books close.
     pub fn discrepancy(&self) -> f64 {
         self.current
             - self.initial
             - (self.left_in + self.right_in - self.left_out - self.right_out)
+            - (self.created - self.destroyed)
+    }
+
+    /// Add the books of another run (replicas summed).
+    pub fn add(&mut self, o: &MassBalance) {
+        self.initial += o.initial;
+        self.current += o.current;
+        self.left_in += o.left_in;
+        self.left_out += o.left_out;
+        self.right_in += o.right_in;
+        self.right_out += o.right_out;
+        self.interface_to_continuum += o.interface_to_continuum;
+        self.interface_to_particles += o.interface_to_particles;
+        self.created += o.created;
+        self.destroyed += o.destroyed;
     }
 }
 
@@ -74,6 +97,12 @@ pub struct Books<Q: Conserved> {
     pub to_continuum: Q,
     /// Carried from the continuum into the particle block.
     pub to_particles: Q,
+    /// Created by reactions.
+    #[serde(default)]
+    pub created: Q,
+    /// Destroyed by reactions.
+    #[serde(default)]
+    pub destroyed: Q,
 }
 
 impl<Q: Conserved> Books<Q> {
@@ -97,6 +126,12 @@ impl<Q: Conserved> Books<Q> {
         let (i, o) = j.split();
         self.right_in += i;
         self.right_out += o;
+    }
+
+    /// What a method's reactions created and destroyed in one step.
+    pub fn add_reacted(&mut self, (created, destroyed): (Q, Q)) {
+        self.created += created;
+        self.destroyed += destroyed;
     }
 
     /// A particle step's crossings of its left end face, an interface when `interface`;
@@ -152,6 +187,8 @@ impl<Q: Conserved> Books<Q> {
             right_out: self.right_out.mass(),
             interface_to_continuum: self.to_continuum.mass(),
             interface_to_particles: self.to_particles.mass(),
+            created: self.created.mass(),
+            destroyed: self.destroyed.mass(),
         }
     }
 }

@@ -4,7 +4,7 @@
 use crate::{CouplingError, Hybrid, MassBalance, Simulation, Streams};
 use ar_core::seed::{stream, Component};
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, ParticleKind};
-use ar_core::{Fill, ParticleMethod};
+use ar_core::{Boundary, Fill, ParticleMethod};
 use ar_particles::{GaussianWalkers, LatticeWalkers, WalkerParams};
 use ar_spde::{Diffusion, DiffusionParams};
 use serde::{Deserialize, Serialize};
@@ -23,9 +23,13 @@ pub enum DiffusionRun {
 }
 
 impl DiffusionRun {
-    /// Build replica `replica` of master seed `seed`: particles start from the linear
-    /// profile with Poisson counts (the equilibrium law of ideal walkers), drawn from the
-    /// replica's [`Component::Initial`] stream; continuum cells start at the linear profile.
+    /// Build replica `replica` of master seed `seed`. Particles start from
+    /// [`DiffusionSystem::initial_profile`] with Poisson counts (the equilibrium law of
+    /// ideal walkers), drawn from the replica's [`Component::Initial`] stream; in a closed
+    /// system (no reservoir, no reactions) every particle cell holds exactly
+    /// `initial_density dx` walkers instead, the same in every replica (SPEC §10).
+    /// Continuum cells start at the profile. On a ring the continuum cells on both sides of
+    /// the particle block are one block that wraps around (see [`Hybrid`]).
     ///
     /// # Errors
     /// The system's validation error, or a method's own.
@@ -34,49 +38,92 @@ impl DiffusionRun {
         let l = &sys.layout;
         let m = sys.grid.cells;
         let dx = sys.grid.dx();
-        let profile = sys.linear_profile();
-        let [lb, rb] = l.continuum_blocks(m);
+        let profile = sys.initial_profile();
+        let ring = sys.is_periodic();
         let block = l.particle_cells.clone();
+        let hybrid_ring = ring && l.is_hybrid();
         let mut rng = stream(seed, replica, Component::Initial);
-        let make_c = |r: &Range<usize>| -> Result<Option<Diffusion>, CouplingError> {
-            if r.is_empty() || l.continuum == ContinuumKind::None {
+        // A continuum block over global cells `cells` (consecutive modulo M).
+        let make_c = |cells: Vec<usize>| -> Result<Option<Diffusion>, CouplingError> {
+            if cells.is_empty() || l.continuum == ContinuumKind::None {
                 return Ok(None);
             }
-            let noisy = (r.start..=r.end).map(|f| l.face_is_noisy(f)).collect();
+            let n = cells.len();
+            // Local face f lies left of local cell f; the last one right of the last cell.
+            let noisy = (0..=n)
+                .map(|f| l.face_is_noisy(if f < n { cells[f] } else { cells[n - 1] + 1 }))
+                .collect();
             let params = DiffusionParams {
-                cells: r.len(),
+                cells: n,
                 dx,
                 diffusion: sys.diffusion,
                 dt: sys.continuum_dt(),
                 scheme: l.scheme,
                 noisy,
+                periodic: ring && !hybrid_ring,
+                reactions: sys.reactions,
+                reaction_noise: l.continuum == ContinuumKind::Stochastic,
             };
-            Ok(Some(Diffusion::new(params, &profile[r.clone()])?))
+            let init: Vec<f64> = cells.iter().map(|&i| profile[i]).collect();
+            Ok(Some(Diffusion::new(params, &init)?))
         };
-        let (left, right) = (make_c(&lb)?, make_c(&rb)?);
-        let fill_for = |touches_boundary: bool| {
-            if touches_boundary {
+        let (left, right) = if hybrid_ring {
+            (
+                None,
+                make_c((block.end..m).chain(0..block.start).collect())?,
+            )
+        } else {
+            let [lb, rb] = l.continuum_blocks(m);
+            (make_c(lb.collect())?, make_c(rb.collect())?)
+        };
+        // What the particle block sees beyond each end: the outer boundary where it
+        // touches one (not on a hybrid ring, whose ends are both interfaces).
+        let outer = |touches: bool| touches && !hybrid_ring;
+        let end_of = |touches: bool, side: usize| {
+            if outer(touches) {
+                sys.boundaries[side]
+            } else {
+                Boundary::Reservoir
+            }
+        };
+        let fill_for = |touches: bool| {
+            if outer(touches) {
                 l.reservoir
             } else {
                 l.handshake
             }
         };
+        let (at_l, at_r) = (block.start == 0, block.end == m);
         let wp = WalkerParams {
             cells: block.len(),
             dx,
             diffusion: sys.diffusion,
             dt: sys.dt,
-            left_fill: fill_for(block.start == 0),
-            right_fill: fill_for(block.end == m),
+            left_fill: fill_for(at_l),
+            right_fill: fill_for(at_r),
+            left_boundary: end_of(at_l, 0),
+            right_boundary: end_of(at_r, 1),
+            reactions: sys.reactions,
         };
         let init = &profile[block.clone()];
+        let exact = if sys.is_closed() {
+            sys.initial_walkers()
+        } else {
+            None
+        };
         Ok(match l.particle {
             ParticleKind::GaussianWalkers => {
-                let p = GaussianWalkers::new(wp, init, Fill::Poisson, &mut rng)?;
+                let p = match exact {
+                    Some(n) => GaussianWalkers::uniform(wp, n, &mut rng)?,
+                    None => GaussianWalkers::new(wp, init, Fill::Poisson, &mut rng)?,
+                };
                 DiffusionRun::Gaussian(compose(Some(p), block, left, right, sys)?)
             }
             ParticleKind::LatticeWalkers => {
-                let p = LatticeWalkers::new(wp, init, Fill::Poisson, &mut rng)?;
+                let p = match exact {
+                    Some(n) => LatticeWalkers::uniform(wp, n)?,
+                    None => LatticeWalkers::new(wp, init, Fill::Poisson, &mut rng)?,
+                };
                 DiffusionRun::Lattice(compose(Some(p), block, left, right, sys)?)
             }
             ParticleKind::None => DiffusionRun::Lattice(compose(None, block, left, right, sys)?),
@@ -90,7 +137,7 @@ impl DiffusionRun {
     }
 }
 
-/// The hybrid of the blocks with the system's reservoirs and coupling.
+/// The hybrid of the blocks with the system's reservoirs, walls, ring and coupling.
 fn compose<P: ParticleMethod<Q = f64>>(
     particles: Option<P>,
     block: Range<usize>,
@@ -98,7 +145,11 @@ fn compose<P: ParticleMethod<Q = f64>>(
     right: Option<Diffusion>,
     sys: &DiffusionSystem,
 ) -> Result<Hybrid<P, Diffusion>, CouplingError> {
-    let mut b = Hybrid::builder(sys.left_density, sys.right_density);
+    let mut b = Hybrid::builder(sys.left_density, sys.right_density)
+        .walls(sys.boundaries.map(|e| e == Boundary::Wall));
+    if sys.is_periodic() {
+        b = b.ring();
+    }
     if let Some(p) = particles {
         b = b.particles(block, p);
     }

@@ -41,6 +41,9 @@ pub enum CouplingError {
         /// First (0-based) cell of the particle block.
         start: usize,
     },
+    /// On a ring the continuum is one block, passed as the right block.
+    #[error("on a ring the continuum is one block from the particle block's right end around to its left end: pass it as the right block")]
+    RingLeftBlock,
     /// The two methods differ in cell width.
     #[error(
         "the particle method's dx = {particles} differs from the continuum's dx = {continuum}"

@@ -5,6 +5,16 @@
 //! blocks, one on each side. Pure particle and pure continuum runs are its special cases.
 //! Diffusion (walkers + diffusion PDE, mass) and the train model (trains + the train
 //! continuum, mass and momentum) are two instances of it.
+//!
+//! Outer ends are reservoirs (the states given to [`Hybrid::builder`]) or walls
+//! ([`HybridBuilder::walls`]: the continuum block there steps against [`Edge::wall`], a
+//! particle block there was built with a wall end). On a ring ([`HybridBuilder::ring`],
+//! SPEC §10) the continuum cells on both sides of the particle block are *one* block that
+//! wraps around: it is given as the right block, its local cell 0 is the cell after the
+//! particle block and its last cell the one before it, with ordinary faces (flux and
+//! noise) across the seam; both of its ends are interfaces, so the hybrid has no outer
+//! books. A pure particle or pure continuum ring is a method built as a ring; the hybrid
+//! then passes ends that such a method does not read.
 
 use crate::{Books, CouplingError, FluxRegister, MassBalance, Simulation, Streams};
 use ar_core::system::Coupling;
@@ -37,6 +47,12 @@ pub struct Hybrid<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> {
     right: Option<C>,
     /// The outer reservoirs (platforms), left and right.
     boundary: [State<P>; 2],
+    /// Which outer ends are walls (left, right).
+    #[serde(default)]
+    walls: [bool; 2],
+    /// A ring: the right block wraps around to the particle block's left end.
+    #[serde(default)]
+    ring: bool,
     coupling: Coupling,
     substeps: usize,
     books: Books<Quantity<P>>,
@@ -50,6 +66,8 @@ pub struct HybridBuilder<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> {
     left: Option<C>,
     right: Option<C>,
     boundary: [State<P>; 2],
+    walls: [bool; 2],
+    ring: bool,
     substeps: Option<usize>,
 }
 
@@ -73,6 +91,23 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
         self
     }
 
+    /// Walls at the outer ends marked `true` (left, right): a continuum block there steps
+    /// against [`Edge::wall`]; a particle block there must have been built with a wall end
+    /// (the reservoir state passed to it is not read).
+    pub fn walls(mut self, walls: [bool; 2]) -> Self {
+        self.walls = walls;
+        self
+    }
+
+    /// A ring (SPEC §10): with particles, the one continuum block (passed with
+    /// [`HybridBuilder::continuum_right`]) runs from the cell after the particle block
+    /// around to the cell before it; without particles, or without continuum, the method
+    /// itself is a ring.
+    pub fn ring(mut self) -> Self {
+        self.ring = true;
+        self
+    }
+
     /// Unequal steps with refluxing: the continuum steps `substeps` particle steps at once
     /// (SPEC §4). Without this call the coupling is `particles-first` with equal steps.
     pub fn reflux(mut self, substeps: usize) -> Self {
@@ -83,9 +118,9 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
     /// Check the pieces and compose them.
     ///
     /// # Errors
-    /// [`CouplingError`] if the blocks do not tile the grid as stated, the methods differ in
-    /// cell width, the continuum step is not `substeps` particle steps, or there is nothing
-    /// to step.
+    /// [`CouplingError`] if the blocks do not tile the grid as stated (on a ring with
+    /// particles: a left block given), the methods differ in cell width, the continuum
+    /// step is not `substeps` particle steps, or there is nothing to step.
     pub fn build(self) -> Result<Hybrid<P, C>, CouplingError> {
         let (coupling, substeps) = match self.substeps {
             None => (Coupling::ParticlesFirst, 1),
@@ -105,7 +140,10 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
                 });
             }
             let left = blocks[0].map_or(0, |c| c.cells());
-            if left != block.start {
+            if self.ring && self.left.is_some() {
+                return Err(CouplingError::RingLeftBlock);
+            }
+            if !self.ring && left != block.start {
                 return Err(CouplingError::Tiling {
                     left,
                     start: block.start,
@@ -140,6 +178,8 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
             left: self.left,
             right: self.right,
             boundary: self.boundary,
+            walls: self.walls,
+            ring: self.ring,
             coupling,
             substeps,
             books: Books::default(),
@@ -163,6 +203,8 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
             left: None,
             right: None,
             boundary: [left, right],
+            walls: [false; 2],
+            ring: false,
             substeps: None,
         }
     }
@@ -235,17 +277,33 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         if let Some(c) = &self.right {
             ok &= c.observe(&mut out[k..], m);
         }
+        if self.ring && self.particles.is_some() {
+            // Written from the particle block's first cell on: rotate to global order.
+            for c in 0..P::Q::OBSERVABLES {
+                out[c * m..(c + 1) * m].rotate_right(self.block.start);
+            }
+        }
         ok
+    }
+
+    /// The edge of a continuum block at outer end `side` (0 left, 1 right).
+    fn outer_edge(&self, side: usize) -> Edge<P::Q> {
+        if self.walls[side] || self.ring {
+            Edge::wall()
+        } else {
+            Edge::Density(self.boundary[side])
+        }
     }
 
     /// One continuum step (`substeps` particle steps).
     pub fn advance<R: Rng + ?Sized>(&mut self, rng_particles: &mut R, rng_continuum: &mut R) {
         if self.particles.is_none() {
+            let (el, er) = (self.outer_edge(0), self.outer_edge(1));
             let c = self.left.as_mut().expect("checked when built");
-            let [bl, br] = self.boundary;
-            let (jl, jr) = c.step(Edge::Density(bl), Edge::Density(br), rng_continuum);
+            let (jl, jr) = c.step(el, er, rng_continuum);
             self.books.add_left(jl);
             self.books.add_right(jr);
+            self.books.add_reacted(c.reacted());
             return;
         }
         match self.coupling {
@@ -256,12 +314,18 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
 
     /// The handshake (or outer reservoir) states beyond the particle block's two ends.
     fn edge_states(&self) -> (State<P>, State<P>) {
-        let l = self
-            .left
+        let before = if self.ring { &self.right } else { &self.left };
+        let l = before
             .as_ref()
             .map_or(self.boundary[0], |c| c.state(c.cells() - 1));
         let r = self.right.as_ref().map_or(self.boundary[1], |c| c.state(0));
         (l, r)
+    }
+
+    /// Whether the particle block's left and right ends are interfaces.
+    fn interfaces(&self) -> (bool, bool) {
+        let r = self.right.is_some();
+        (self.left.is_some() || (self.ring && r), r)
     }
 
     /// Move the particles once and book what crossed the outer faces; returns the net
@@ -272,24 +336,36 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         gr: State<P>,
         rng: &mut R,
     ) -> (P::Q, P::Q) {
+        let (il, ir) = self.interfaces();
         let p = self.particles.as_mut().expect("hybrid has particles");
         let c = p.step(gl, gr, rng);
-        let to_left = self.books.particles_left(&c, self.left.is_some());
-        let to_right = self.books.particles_right(&c, self.right.is_some());
+        self.books.add_reacted(p.reacted());
+        let to_left = self.books.particles_left(&c, il);
+        let to_right = self.books.particles_right(&c, ir);
         (to_left, to_right)
     }
 
     fn step_particles_first<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
         let (gl, gr) = self.edge_states();
         let (to_left, to_right) = self.particle_step(gl, gr, rp);
-        let [bl, br] = self.boundary;
+        let (el, er) = (self.outer_edge(0), self.outer_edge(1));
+        if self.ring {
+            // One block from the particle block's right end around to its left end.
+            if let Some(c) = self.right.as_mut() {
+                c.step(Edge::Transfer(to_right), Edge::Transfer(to_left), rc);
+                self.books.add_reacted(c.reacted());
+            }
+            return;
+        }
         if let Some(c) = self.left.as_mut() {
-            let (jl, _) = c.step(Edge::Density(bl), Edge::Transfer(to_left), rc);
+            let (jl, _) = c.step(el, Edge::Transfer(to_left), rc);
             self.books.add_left(jl);
+            self.books.add_reacted(c.reacted());
         }
         if let Some(c) = self.right.as_mut() {
-            let (_, jr) = c.step(Edge::Transfer(to_right), Edge::Density(br), rc);
+            let (_, jr) = c.step(Edge::Transfer(to_right), er, rc);
             self.books.add_right(jr);
+            self.books.add_reacted(c.reacted());
         }
     }
 
@@ -298,26 +374,39 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         let (ghost_l, ghost_r) = (p.end_state(Side::Left), p.end_state(Side::Right));
         let (old_l, old_r) = self.edge_states();
         let [bl, br] = self.boundary;
+        let (el, er) = (self.outer_edge(0), self.outer_edge(1));
         for r in &mut self.registers {
             r.reset();
         }
         // 1. Provisional continuum steps, the particle cells next to the interfaces as
-        //    ghosts; the registers hold the continuum's own transfers into its blocks.
-        if let Some(c) = self.left.as_mut() {
-            let (jl, jr) = c.step(Edge::Density(bl), Edge::Density(ghost_l), rc);
-            self.books.add_left(jl);
-            self.registers[0].add_continuum(jr);
-        }
-        if let Some(c) = self.right.as_mut() {
-            let (jl, jr) = c.step(Edge::Density(ghost_r), Edge::Density(br), rc);
-            self.books.add_right(jr);
-            self.registers[1].add_continuum(jl);
+        //    ghosts; the registers hold the continuum's own transfers into its blocks
+        //    (register 0 at the particle block's left end, 1 at its right end).
+        if self.ring {
+            if let Some(c) = self.right.as_mut() {
+                let (jl, jr) = c.step(Edge::Density(ghost_r), Edge::Density(ghost_l), rc);
+                self.books.add_reacted(c.reacted());
+                self.registers[1].add_continuum(jl);
+                self.registers[0].add_continuum(jr);
+            }
+        } else {
+            if let Some(c) = self.left.as_mut() {
+                let (jl, jr) = c.step(el, Edge::Density(ghost_l), rc);
+                self.books.add_left(jl);
+                self.books.add_reacted(c.reacted());
+                self.registers[0].add_continuum(jr);
+            }
+            if let Some(c) = self.right.as_mut() {
+                let (jl, jr) = c.step(Edge::Density(ghost_r), er, rc);
+                self.books.add_right(jr);
+                self.books.add_reacted(c.reacted());
+                self.registers[1].add_continuum(jl);
+            }
         }
         let (prov_l, prov_r) = self.edge_states();
         // 2. Particle substeps, handshakes interpolated linearly in time (an outer
         //    reservoir is passed as it is, not through the interpolation).
         let k = self.substeps as f64;
-        let (has_l, has_r) = (self.left.is_some(), self.right.is_some());
+        let (has_l, has_r) = self.interfaces();
         for s in 0..self.substeps {
             let t = s as f64 / k;
             let gl = if has_l {
@@ -335,7 +424,12 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
             self.registers[1].add_particles(to_right);
         }
         // 3. Reflux: replace the continuum's interface transfer by the particles'.
-        if let Some(c) = self.left.as_mut() {
+        let before = if self.ring {
+            &mut self.right
+        } else {
+            &mut self.left
+        };
+        if let Some(c) = before.as_mut() {
             c.add(c.cells() - 1, self.registers[0].correction());
         }
         if let Some(c) = self.right.as_mut() {

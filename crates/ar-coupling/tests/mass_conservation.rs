@@ -1,9 +1,10 @@
 //! Deterministic invariants of the diffusion hybrid: exact mass books for random grids,
-//! interface positions, fills, schemes, couplings, substeps and seeds; counts never
-//! negative (they are unsigned, so the check is that no step underflows or panics).
+//! interface positions, fills, schemes, couplings, substeps, seeds, outer ends (reservoir,
+//! wall, periodic) and reaction rates; counts never negative (they are unsigned, so the
+//! check is that no step underflows or panics).
 
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
-use ar_core::{Fill, Grid};
+use ar_core::{Boundary, Fill, Grid, Reactions};
 use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
 use proptest::prelude::*;
 
@@ -57,7 +58,7 @@ fn system(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
     #[test]
     fn mass_books_balance_exactly(
         cells in 3usize..16,
@@ -69,6 +70,8 @@ proptest! {
         k in 1usize..5,
         fills in (any::<bool>(), any::<bool>()),
         seed in any::<u64>(),
+        ends in (0usize..3, 0usize..3),
+        rates in (0usize..3, 0usize..3),
     ) {
         let particle = [ParticleKind::LatticeWalkers, ParticleKind::GaussianWalkers, ParticleKind::None][kind];
         let continuum = [ContinuumKind::Stochastic, ContinuumKind::Deterministic, ContinuumKind::None][cont];
@@ -81,7 +84,20 @@ proptest! {
         let scheme = if cn { Scheme::CrankNicolson } else { Scheme::Explicit };
         // lambda_c = K * lambda must stay <= 1/2 for the explicit continuum.
         let lambda = if cn { 0.2 } else { 0.45 / k as f64 };
-        let sys = system(cells, a, b, particle, continuum, scheme, reflux, k, fills, lambda);
+        let mut sys = system(cells, a, b, particle, continuum, scheme, reflux, k, fills, lambda);
+        // Outer ends: periodic takes both (chosen when either draw is 2).
+        let end = |e: usize| [Boundary::Reservoir, Boundary::Wall, Boundary::Reservoir][e];
+        sys.boundaries = if ends.0 == 2 || ends.1 == 2 {
+            [Boundary::Periodic; 2]
+        } else {
+            [end(ends.0), end(ends.1)]
+        };
+        sys.reactions = Reactions {
+            creation: [0.0, 3000.0, 400.0][rates.0],
+            degradation: [0.0, 2.0, 40.0][rates.1],
+        };
+        // A whole number of walkers per cell, as a closed system needs.
+        sys.initial_density = Some(30.0 / sys.grid.dx());
         prop_assert!(sys.validate().is_ok(), "{:?}", sys.validate());
         let mut run = DiffusionRun::new(&sys, seed, 0).unwrap();
         let mut rngs = Streams::new(seed, 0);
@@ -92,7 +108,15 @@ proptest! {
             prop_assert!(obs.iter().all(|x| x.is_finite()));
         }
         let bal = run.balance();
-        let scale = bal.initial.abs() + bal.left_in + bal.left_out + bal.right_in + bal.right_out;
+        let scale = bal.initial.abs() + bal.left_in + bal.left_out + bal.right_in + bal.right_out
+            + bal.created + bal.destroyed;
+        if sys.is_closed() {
+            prop_assert!(bal.left_in + bal.left_out + bal.right_in + bal.right_out == 0.0);
+            prop_assert!(bal.created + bal.destroyed == 0.0);
+        }
+        if sys.reactions.degradation > 0.0 && particle != ParticleKind::None {
+            prop_assert!(bal.destroyed > 0.0, "{bal:?}");
+        }
         prop_assert!(bal.discrepancy().abs() <= 1e-9 * scale, "{bal:?} discrepancy {}", bal.discrepancy());
     }
 }

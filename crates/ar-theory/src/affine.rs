@@ -300,6 +300,10 @@ pub struct LinearStep {
     pub mean: Vec<f64>,
     /// The noise covariance at the mean, `Sigma(Xbar)`.
     pub sigma: Mat<f64>,
+    /// A closed system's conserved direction `w` (`w^T A = w^T`, `Sigma w = 0`): the total
+    /// `w^T X` never changes, the stationary law is conditional on it, and
+    /// [`LinearStep::covariance`] solves on the complement of `w` (`C w = 0`).
+    pub conserved: Option<Vec<f64>>,
 }
 
 impl LinearStep {
@@ -329,14 +333,89 @@ impl LinearStep {
         let mut second = StepBuilder::new(&mean, aux, true);
         record(&mut second)?;
         let (_, _, sigma) = second.finish();
-        Ok(Self { a, b, mean, sigma })
+        Ok(Self {
+            a,
+            b,
+            mean,
+            sigma,
+            conserved: None,
+        })
     }
 
-    /// The stationary covariance `C = A C A^T + Sigma(Xbar)`, by [`lyapunov::discrete`].
+    /// [`LinearStep::build`] for a closed system whose step conserves `w^T X` exactly: the
+    /// stationary mean is the fixed point with `w^T Xbar = total`, from the bordered system
+    /// `[[I - A, w], [w^T, 0]] [Xbar; mu] = [b; total]` (regular when `1` is a simple
+    /// eigenvalue of `A`; `mu = w^T b / w^T w = 0` for a closed step).
     ///
     /// # Errors
-    /// As [`lyapunov::discrete`].
+    /// [`TheoryError::NotConserved`] if `w^T A != w^T` or `w^T b != 0` beyond round-off;
+    /// [`TheoryError::Singular`] if the bordered system is singular (a second conserved
+    /// mode); whatever `record` returns.
+    pub fn build_conserving(
+        n: usize,
+        aux: usize,
+        w: Vec<f64>,
+        total: f64,
+        mut record: impl FnMut(&mut StepBuilder) -> Result<(), TheoryError>,
+    ) -> Result<Self, TheoryError> {
+        assert_eq!(
+            w.len(),
+            n,
+            "conserved direction of length {} for {n} slots",
+            w.len()
+        );
+        let mut first = StepBuilder::new(&vec![0.0; n], aux, false);
+        record(&mut first)?;
+        let (a, b, _) = first.finish();
+        let wn: f64 = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let defect = (0..n)
+            .map(|j| ((0..n).map(|i| w[i] * a[(i, j)]).sum::<f64>() - w[j]).abs())
+            .fold(0.0f64, f64::max);
+        let drift = w.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>().abs();
+        let scale = b
+            .iter()
+            .map(|x| x.abs())
+            .sum::<f64>()
+            .max(total.abs())
+            .max(1.0);
+        if defect > 1e-12 * wn || drift > 1e-12 * wn * scale {
+            return Err(TheoryError::NotConserved { defect, drift });
+        }
+        let big = Mat::from_fn(n + 1, n + 1, |i, j| match (i < n, j < n) {
+            (true, true) => f64::from(u8::from(i == j)) - a[(i, j)],
+            (true, false) => w[i],
+            (false, true) => w[j],
+            (false, false) => 0.0,
+        });
+        let rhs = Mat::from_fn(n + 1, 1, |i, _| if i < n { b[i] } else { total });
+        let x = big.partial_piv_lu().solve(&rhs);
+        let mean: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        if mean.iter().any(|v| !v.is_finite()) {
+            return Err(TheoryError::Singular {
+                what: "the bordered fixed-point system of a closed system",
+            });
+        }
+        let mut second = StepBuilder::new(&mean, aux, true);
+        record(&mut second)?;
+        let (_, _, sigma) = second.finish();
+        Ok(Self {
+            a,
+            b,
+            mean,
+            sigma,
+            conserved: Some(w),
+        })
+    }
+
+    /// The stationary covariance `C = A C A^T + Sigma(Xbar)`: by [`lyapunov::discrete`], or
+    /// for a closed system by [`lyapunov::discrete_conserving`] (conditional on the total).
+    ///
+    /// # Errors
+    /// As the solver.
     pub fn covariance(&self) -> Result<Lyapunov, TheoryError> {
-        lyapunov::discrete(self.a.as_ref(), self.sigma.as_ref())
+        match &self.conserved {
+            None => lyapunov::discrete(self.a.as_ref(), self.sigma.as_ref()),
+            Some(w) => lyapunov::discrete_conserving(self.a.as_ref(), self.sigma.as_ref(), w),
+        }
     }
 }

@@ -48,6 +48,20 @@ pub enum TheoryError {
         /// Which input.
         what: &'static str,
     },
+    /// A closed system's step does not conserve the total it was said to conserve.
+    #[error("the step does not conserve the stated total: |w^T A - w^T| = {defect:e}, |w^T b| = {drift:e}")]
+    NotConserved {
+        /// Largest entry of `|w^T A - w^T|`.
+        defect: f64,
+        /// `|w^T b|`.
+        drift: f64,
+    },
+    /// A conserved direction that the noise does not respect (`S w != 0`).
+    #[error("the noise moves the conserved total: |S w| = {defect:e}")]
+    NoiseNotConserving {
+        /// `||S w||_2 / ||w||_2`.
+        defect: f64,
+    },
     /// The system is valid but has no exact second-moment theory here.
     #[error("no exact theory: {reason}")]
     NoTheory {

@@ -16,7 +16,22 @@
 //! | lattice-walker hybrids, poisson handshake, `particles-first` or `reflux` | exact |
 //! | lattice-walker hybrids, rounded handshake | `E[f(1-f)]` approximated ([`RoundedHandshake`]) |
 //! | pure Gaussian walkers, poisson reservoirs | exact up to the quadrature of the integral equation (module `gaussian`); no step map |
-//! | Gaussian walkers in a hybrid, or with rounded reservoirs | [`TheoryError::NoTheory`] |
+//! | pure Gaussian walkers, closed (walls or ring, no reactions) | exact: multinomial, `C = (rho/dx)(I - 1 1^T/M)` |
+//! | pure Gaussian walkers, no reservoir, reactions | exact: product-Poisson at `k1 dt / (1 - exp(-k2 dt))` per unit length |
+//! | pure Gaussian walkers, one reservoir and one wall, no reactions | product-Poisson at the reservoir density (up to the band's `6 sigma` truncation) |
+//! | Gaussian walkers in a hybrid, with rounded reservoirs, or with reservoirs and reactions | [`TheoryError::NoTheory`] |
+//!
+//! Walls, rings and reactions (SPEC §10) enter the step maps as the simulators apply them:
+//! a wall keeps the walkers that would hop out and is a no-flux, noise-free face for the
+//! continuum; a ring joins the end cells (a hybrid's continuum cells on both sides of the
+//! particle block are one block across the seam); deaths `Bin(N, 1 - exp(-k2 dt))` then
+//! births `Poisson(k1 dx dt)` after the hops (noise variance `p (1 - p) N + k1 dx dt`, affine
+//! in the state), and the continuum's chemical Langevin term (explicit: old state;
+//! Crank–Nicolson: `-k2 rho` at `theta = 1/2`, half in the matrix). A *closed* system (no
+//! reservoir, no reactions) conserves `sum_i rho_i` exactly: its mean is the fixed point with
+//! the initial total and its covariance the law conditional on the total
+//! ([`crate::lyapunov::discrete_conserving`], `C 1 = 0`). Without reservoirs and without
+//! degradation but with creation there is no stationary state ([`TheoryError::NoTheory`]).
 //!
 //! Exactness holds away from the negative-density clamp of the face noise (`rhobar` is taken
 //! at the mean) and of the handshake fill.
@@ -31,7 +46,7 @@ pub use steps::RoundedHandshake;
 use crate::affine::LinearStep;
 use crate::{Stationary, TheoryError};
 use ar_core::system::{DiffusionSystem, ParticleKind};
-use ar_core::Fill;
+use ar_core::{Boundary, Fill};
 use faer::Mat;
 
 /// Choices the theory has to make where the model is not exactly linear.
@@ -88,14 +103,30 @@ pub fn diffusion_with(sys: &DiffusionSystem, opts: &Options) -> Result<Stationar
                 ),
             })
         }
-        ParticleKind::GaussianWalkers => return gaussian_walkers(sys, opts),
         _ => {}
     }
+    let reservoirs = sys.has_reservoir(0) || sys.has_reservoir(1);
+    if !reservoirs && sys.reactions.degradation == 0.0 && sys.reactions.creation > 0.0 {
+        return Err(TheoryError::NoTheory {
+            reason: "creation without degradation and without a reservoir: the mass grows without bound, \
+                     there is no stationary state"
+                .into(),
+        });
+    }
+    if l.particle == ParticleKind::GaussianWalkers {
+        return gaussian_walkers(sys, opts);
+    }
     let rounded = opts.rounded_handshake;
-    let step = LinearStep::build(m, build::AUX, |b| {
+    let record = |b: &mut crate::StepBuilder| {
         build::record(sys, rounded, b);
         Ok(())
-    })?;
+    };
+    let step = if sys.is_closed() {
+        let rho = sys.initial_density.unwrap_or(0.0);
+        LinearStep::build_conserving(m, build::AUX, vec![1.0; m], m as f64 * rho, record)?
+    } else {
+        LinearStep::build(m, build::AUX, record)?
+    };
     let sol = step.covariance()?;
     Ok(Stationary::new(
         step.mean.clone(),
@@ -107,6 +138,38 @@ pub fn diffusion_with(sys: &DiffusionSystem, opts: &Options) -> Result<Stationar
 }
 
 fn gaussian_walkers(sys: &DiffusionSystem, opts: &Options) -> Result<Stationary, TheoryError> {
+    let m = sys.grid.cells;
+    let dx = sys.grid.dx();
+    let reservoirs = [sys.has_reservoir(0), sys.has_reservoir(1)];
+    let product = |rho: f64, label: &'static str| {
+        let c = Mat::from_fn(m, m, |i, j| if i == j { rho / dx } else { 0.0 });
+        Ok(Stationary::new(vec![rho; m], &c, 0.0, label, None))
+    };
+    if sys.is_closed() {
+        // Uniform positions given the total: multinomial cell counts.
+        let rho = sys.initial_density.unwrap_or(0.0);
+        let c = Mat::from_fn(m, m, |i, j| {
+            rho / dx * (f64::from(u8::from(i == j)) - 1.0 / m as f64)
+        });
+        return Ok(Stationary::new(vec![rho; m], &c, 0.0, "multinomial", None));
+    }
+    if reservoirs == [false, false] {
+        // Walls or a ring with reactions: a uniform Poisson process is invariant under the
+        // moves, the thinning and the uniform births; its density solves
+        // rho = (1 - p) rho + k1 dt.
+        let r = sys.reactions;
+        return product(
+            r.creation * sys.dt / r.death_probability(sys.dt),
+            "product-poisson",
+        );
+    }
+    if sys.reactions.is_active() {
+        return Err(TheoryError::NoTheory {
+            reason: "Gaussian walkers with a reservoir and reactions: the boundary layer of the reservoir band \
+                     with reactions is not modelled; use lattice walkers"
+                .into(),
+        });
+    }
     if sys.layout.reservoir != Fill::Poisson {
         return Err(TheoryError::NoTheory {
             reason: "Gaussian walkers with rounded reservoirs: the state is not product-Poisson and is not \
@@ -114,8 +177,17 @@ fn gaussian_walkers(sys: &DiffusionSystem, opts: &Options) -> Result<Stationary,
                 .into(),
         });
     }
-    let m = sys.grid.cells;
-    let dx = sys.grid.dx();
+    if reservoirs != [true, true] {
+        // One reservoir and one wall: the uniform Poisson process at the reservoir density
+        // is invariant (mirrored moves preserve it).
+        let g = if reservoirs[0] {
+            sys.left_density
+        } else {
+            sys.right_density
+        };
+        debug_assert!(sys.boundaries.contains(&Boundary::Wall));
+        return product(g, "product-poisson");
+    }
     let sigma = (2.0 * sys.diffusion * sys.dt).sqrt();
     let (mean, err) = gaussian::gaussian_means(
         m,
@@ -141,3 +213,5 @@ fn gaussian_walkers(sys: &DiffusionSystem, opts: &Options) -> Result<Stationary,
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_bounds;

@@ -1,10 +1,13 @@
 //! One lattice-walker step and one continuum step as [`StepBuilder`] recordings, exactly as
 //! docs/algorithms.md defines them (0-based cells; densities `rho = N / dx` in the slots,
-//! transfers in the register slots in units of mass).
+//! transfers in the register slots in units of mass), with walls, rings and the linear
+//! reactions of SPEC §10.
 
 use crate::affine::{Lin, StepBuilder};
 use ar_core::system::Scheme;
 use ar_core::Fill;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::Mat;
 use std::ops::Range;
 
 /// The variance used for `f (1 - f)` of a `rounded` handshake fill.
@@ -31,21 +34,35 @@ pub(crate) enum ParticleEdge {
         register: usize,
         rounded: RoundedHandshake,
     },
+    /// A wall: the walkers that would hop out stay.
+    Wall,
+    /// The other end of a ring (both ends of the block).
+    Ring,
 }
 
 impl ParticleEdge {
+    /// The density beyond the end (zero where nothing is injected).
     fn density(&self) -> Lin {
         match self {
             ParticleEdge::Reservoir { g, .. } => Lin::constant(*g),
             ParticleEdge::Handshake { g, .. } => g.clone(),
+            ParticleEdge::Wall | ParticleEdge::Ring => Lin::default(),
         }
     }
 
     fn register(&self) -> Option<usize> {
         match self {
-            ParticleEdge::Reservoir { .. } => None,
             ParticleEdge::Handshake { register, .. } => Some(*register),
+            _ => None,
         }
+    }
+
+    /// Whether walkers are injected through this end.
+    fn injects(&self) -> bool {
+        matches!(
+            self,
+            ParticleEdge::Reservoir { .. } | ParticleEdge::Handshake { .. }
+        )
     }
 
     /// Variance of the injected count `E`, given the mean density `gm` on that side.
@@ -60,6 +77,7 @@ impl ParticleEdge {
                     RoundedHandshake::AtMean => Fill::Rounded.variance(m),
                 },
             ),
+            ParticleEdge::Wall | ParticleEdge::Ring => return 0.0,
         };
         match fill {
             // Poisson(g dx) thinned by lambda.
@@ -70,14 +88,32 @@ impl ParticleEdge {
     }
 }
 
-/// One lattice-walker step of the block `cells` with hop probability `lambda` each way.
+/// The reactions of one step as the walkers and the continuum apply them: each walker dies
+/// with probability `death`, each cell gains `Poisson(births)` walkers (`births = k1 dx dt`);
+/// the continuum's rates `k1 dt`, `k2 dt` and whether its term carries noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StepReactions {
+    /// `1 - exp(-k2 dt_p)` of a particle step.
+    pub death: f64,
+    /// `k1 dx dt_p` of a particle step.
+    pub births: f64,
+    /// `k1 dt_c` of a continuum step.
+    pub k1_dt: f64,
+    /// `k2 dt_c` of a continuum step.
+    pub k2_dt: f64,
+    /// Whether the continuum's reaction term is noisy (a stochastic continuum).
+    pub noise: bool,
+}
+
+/// One lattice-walker step of the block `cells` with hop probability `lambda` each way,
+/// then the reactions (deaths, then births) if any.
 pub(crate) fn lattice_step(
     b: &mut StepBuilder,
     cells: Range<usize>,
     lambda: f64,
     dx: f64,
-    left: &ParticleEdge,
-    right: &ParticleEdge,
+    (left, right): (&ParticleEdge, &ParticleEdge),
+    reactions: Option<&StepReactions>,
 ) {
     let (s, e) = (cells.start, cells.end);
     let (gl, gr) = (left.density(), right.density());
@@ -85,8 +121,8 @@ pub(crate) fn lattice_step(
     let hop: Vec<f64> = (s..e).map(|i| b.mean(i).max(0.0) * dx).collect();
     let var_l = left.injection_variance(lambda, dx, b.mean_of(&gl));
     let var_r = right.injection_variance(lambda, dx, b.mean_of(&gr));
-    // Means: N_i' = (1 - 2 lambda) N_i + lambda N_{i-1} + lambda N_{i+1}, reservoirs/handshakes
-    // at the ends.
+    // Means: N_i' = (1 - 2 lambda) N_i + lambda N_{i-1} + lambda N_{i+1}; at the ends the
+    // reservoir or handshake, the cell itself (wall) or the other end (ring).
     let mut rows = Vec::with_capacity(e - s + 2);
     for i in s..e {
         let mut r = Lin::slot(i);
@@ -94,12 +130,20 @@ pub(crate) fn lattice_step(
         r = if i > s {
             r.with(i - 1, lambda)
         } else {
-            r.plus(lambda, &gl)
+            match left {
+                ParticleEdge::Wall => r.with(i, lambda),
+                ParticleEdge::Ring => r.with(e - 1, lambda),
+                _ => r.plus(lambda, &gl),
+            }
         };
         r = if i + 1 < e {
             r.with(i + 1, lambda)
         } else {
-            r.plus(lambda, &gr)
+            match right {
+                ParticleEdge::Wall => r.with(i, lambda),
+                ParticleEdge::Ring => r.with(s, lambda),
+                _ => r.plus(lambda, &gr),
+            }
         };
         rows.push((i, r));
     }
@@ -116,7 +160,9 @@ pub(crate) fn lattice_step(
         ));
     }
     b.update(&rows);
-    // Multinomial hop noise (R_i, L_i): Var = m lambda (1 - lambda), Cov = -m lambda^2.
+    // Multinomial hop noise (R_i, L_i): Var = m lambda (1 - lambda), Cov = -m lambda^2. A
+    // hop through a wall lands in its own cell (a zero vector), through a ring's end in the
+    // other end cell.
     let inv = 1.0 / dx;
     for (k, i) in (s..e).enumerate() {
         let m = hop[k];
@@ -126,30 +172,84 @@ pub(crate) fn lattice_step(
         let mut gr_ = vec![(i, -inv)];
         if i + 1 < e {
             gr_.push((i + 1, inv));
-        } else if let Some(p) = right.register() {
-            gr_.push((p, 1.0));
+        } else {
+            match right {
+                ParticleEdge::Wall => gr_.push((i, inv)),
+                ParticleEdge::Ring => gr_.push((s, inv)),
+                _ => {
+                    if let Some(p) = right.register() {
+                        gr_.push((p, 1.0));
+                    }
+                }
+            }
         }
         let mut gl_ = vec![(i, -inv)];
         if i > s {
             gl_.push((i - 1, inv));
-        } else if let Some(p) = left.register() {
-            gl_.push((p, 1.0));
+        } else {
+            match left {
+                ParticleEdge::Wall => gl_.push((i, inv)),
+                ParticleEdge::Ring => gl_.push((e - 1, inv)),
+                _ => {
+                    if let Some(p) = left.register() {
+                        gl_.push((p, 1.0));
+                    }
+                }
+            }
         }
         let v = m * lambda * (1.0 - lambda);
         let c = -m * lambda * lambda;
         b.add_noise(&[&gr_, &gl_], &[v, c, c, v]);
     }
     // Injections, independent of everything else.
-    let mut g = vec![(s, inv)];
-    if let Some(p) = left.register() {
-        g.push((p, -1.0));
+    if left.injects() {
+        let mut g = vec![(s, inv)];
+        if let Some(p) = left.register() {
+            g.push((p, -1.0));
+        }
+        b.add_noise1(&g, var_l);
     }
-    b.add_noise1(&g, var_l);
-    let mut g = vec![(e - 1, inv)];
-    if let Some(p) = right.register() {
-        g.push((p, -1.0));
+    if right.injects() {
+        let mut g = vec![(e - 1, inv)];
+        if let Some(p) = right.register() {
+            g.push((p, -1.0));
+        }
+        b.add_noise1(&g, var_r);
     }
-    b.add_noise1(&g, var_r);
+    if let Some(r) = reactions {
+        walker_reactions(b, cells, dx, r);
+    }
+}
+
+/// Deaths `D_i ~ Bin(N_i, p)` then births `B_i ~ Poisson(beta)` in every cell of the block:
+/// `N_i <- (1 - p) N_i + beta` plus the noise `-(D_i - p N_i) + (B_i - beta)` of variance
+/// `p (1 - p) N_i + beta`, affine in the state (taken at the mean after the hops).
+pub(crate) fn walker_reactions(
+    b: &mut StepBuilder,
+    cells: Range<usize>,
+    dx: f64,
+    r: &StepReactions,
+) {
+    let (p, beta) = (r.death, r.births);
+    let inv = 1.0 / dx;
+    let var: Vec<f64> = cells
+        .clone()
+        .map(|i| p * (1.0 - p) * b.mean(i).max(0.0) * dx + beta)
+        .collect();
+    let rows: Vec<(usize, Lin)> = cells
+        .clone()
+        .map(|i| {
+            let mut l = Lin::slot(i).with(i, -p);
+            l.constant = beta * inv;
+            (i, l)
+        })
+        .collect();
+    b.update(&rows);
+    for (i, v) in cells.zip(var) {
+        if v > 0.0 {
+            b.add_noise1(&[(i, inv)], v);
+        }
+    }
 }
 
 /// One end of a continuum block.
@@ -172,44 +272,74 @@ pub(crate) struct ContinuumStep<'a> {
     pub noise: f64,
     /// Whether global face `f` carries noise.
     pub noisy: &'a dyn Fn(usize) -> bool,
+    /// The reaction term, if any.
+    pub reactions: Option<StepReactions>,
+}
+
+/// The cells of a continuum block: global slots in block order (consecutive modulo `M`)
+/// and the global face number left of each local face, `faces.len() = cells.len() + 1`.
+pub(crate) struct Block {
+    pub cells: Vec<usize>,
+    pub faces: Vec<usize>,
+    /// A ring of its own (a pure continuum on a periodic domain): local face 0 is the seam
+    /// between the last and the first cell; the edges are not read.
+    pub ring: bool,
+}
+
+impl Block {
+    /// The contiguous block `r` (global faces `r.start..=r.end`).
+    pub(crate) fn range(r: Range<usize>) -> Self {
+        Self {
+            cells: r.clone().collect(),
+            faces: (r.start..=r.end).collect(),
+            ring: false,
+        }
+    }
+
+    /// Cells `start, start + 1, .. (mod m)`, `n` of them; face numbers modulo `m`.
+    pub(crate) fn wrapped(start: usize, n: usize, m: usize) -> Self {
+        Self {
+            cells: (0..n).map(|k| (start + k) % m).collect(),
+            faces: (0..=n).map(|k| (start + k) % m).collect(),
+            ring: false,
+        }
+    }
 }
 
 impl ContinuumStep<'_> {
-    /// One step of the block `cells` (docs/algorithms.md, "Continuum diffusion").
+    /// One step of `block` (docs/algorithms.md, "Continuum diffusion").
     pub(crate) fn record(
         &self,
         b: &mut StepBuilder,
-        cells: Range<usize>,
+        block: &Block,
         left: &ContinuumEdge,
         right: &ContinuumEdge,
     ) {
-        let (s, e) = (cells.start, cells.end);
-        let n = e - s;
+        let c = &block.cells;
+        let n = c.len();
         if n == 0 {
             return;
         }
         let (lam, dx) = (self.lambda, self.dx);
         let inv = 1.0 / dx;
-        // Face noise variances from the old means; the end faces only at Density edges.
-        let mut faces: Vec<(usize, f64)> = Vec::new();
-        for f in 0..=n {
-            let end_ok = (f != 0 || matches!(left, ContinuumEdge::Density { .. }))
-                && (f != n || matches!(right, ContinuumEdge::Density { .. }));
-            if !end_ok || !(self.noisy)(s + f) {
-                continue;
-            }
-            let ma = if f == 0 {
-                ghost_mean(b, left)
-            } else {
-                b.mean(s + f - 1)
+        let half = self.scheme == Scheme::CrankNicolson;
+        // A ring's seam: the old-level Fick transfer (half of it for Crank-Nicolson),
+        // prescribed at both ends, and its noise below.
+        let fick = if half { 0.5 * lam * dx } else { lam * dx };
+        let seam = Lin::default().with(c[n - 1], fick).with(c[0], -fick);
+        let (ring_l, ring_r);
+        let (left, right) = if block.ring {
+            ring_l = ContinuumEdge::Transfer { t: seam.clone() };
+            ring_r = ContinuumEdge::Transfer {
+                t: Lin::default().plus(-1.0, &seam),
             };
-            let mb = if f == n {
-                ghost_mean(b, right)
-            } else {
-                b.mean(s + f)
-            };
-            faces.push((f, self.noise * (0.5 * (ma + mb)).max(0.0)));
-        }
+            (&ring_l, &ring_r)
+        } else {
+            (left, right)
+        };
+        // Face noise variances from the old means; the end faces only at Density edges,
+        // a ring's seam as local face 0.
+        let mut faces: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let reg_l = match left {
             ContinuumEdge::Density { register, .. } => *register,
             ContinuumEdge::Transfer { .. } => None,
@@ -218,26 +348,66 @@ impl ContinuumStep<'_> {
             ContinuumEdge::Density { register, .. } => *register,
             ContinuumEdge::Transfer { .. } => None,
         };
-        let noise_g = |f: usize| {
-            let mut g = Vec::with_capacity(3);
-            if f >= 1 {
-                g.push((s + f - 1, -inv));
+        for f in 0..=n {
+            if !(self.noisy)(block.faces[f]) {
+                continue;
             }
-            if f < n {
-                g.push((s + f, inv));
-            }
-            if f == 0 {
-                if let Some(r) = reg_l {
-                    g.push((r, 1.0));
+            let (ma, mb, g) = if block.ring {
+                if f == n {
+                    continue;
                 }
-            }
-            if f == n {
-                if let Some(r) = reg_r {
-                    g.push((r, -1.0));
+                let (a, bb) = if f == 0 {
+                    (c[n - 1], c[0])
+                } else {
+                    (c[f - 1], c[f])
+                };
+                (b.mean(a), b.mean(bb), vec![(a, -inv), (bb, inv)])
+            } else {
+                let end_ok = (f != 0 || matches!(left, ContinuumEdge::Density { .. }))
+                    && (f != n || matches!(right, ContinuumEdge::Density { .. }));
+                if !end_ok {
+                    continue;
                 }
-            }
-            g
+                let ma = if f == 0 {
+                    ghost_mean(b, left)
+                } else {
+                    b.mean(c[f - 1])
+                };
+                let mb = if f == n {
+                    ghost_mean(b, right)
+                } else {
+                    b.mean(c[f])
+                };
+                let mut g = Vec::with_capacity(3);
+                if f >= 1 {
+                    g.push((c[f - 1], -inv));
+                }
+                if f < n {
+                    g.push((c[f], inv));
+                }
+                if f == 0 {
+                    if let Some(r) = reg_l {
+                        g.push((r, 1.0));
+                    }
+                }
+                if f == n {
+                    if let Some(r) = reg_r {
+                        g.push((r, -1.0));
+                    }
+                }
+                (ma, mb, g)
+            };
+            faces.push((g, self.noise * (0.5 * (ma + mb)).max(0.0)));
+        }
+        // The reaction noise of each cell, from the old means.
+        let react_var: Vec<f64> = match &self.reactions {
+            Some(r) if r.noise => c
+                .iter()
+                .map(|&i| (r.k1_dt + r.k2_dt * b.mean(i).max(0.0)) * inv)
+                .collect(),
+            _ => Vec::new(),
         };
+        let (k1_dt, k2_dt) = self.reactions.map_or((0.0, 0.0), |r| (r.k1_dt, r.k2_dt));
         match self.scheme {
             Scheme::Explicit => {
                 // Face transfers (mass, left to right), old state.
@@ -245,27 +415,31 @@ impl ContinuumStep<'_> {
                     if f == 0 {
                         match left {
                             ContinuumEdge::Density { g, .. } => {
-                                Lin::default().plus(lam * dx, g).with(s, -lam * dx)
+                                Lin::default().plus(lam * dx, g).with(c[0], -lam * dx)
                             }
                             ContinuumEdge::Transfer { t } => t.clone(),
                         }
                     } else if f == n {
                         match right {
                             ContinuumEdge::Density { g, .. } => {
-                                Lin::default().with(e - 1, lam * dx).plus(-lam * dx, g)
+                                Lin::default().with(c[n - 1], lam * dx).plus(-lam * dx, g)
                             }
                             ContinuumEdge::Transfer { t } => Lin::default().plus(-1.0, t),
                         }
                     } else {
                         Lin::default()
-                            .with(s + f - 1, lam * dx)
-                            .with(s + f, -lam * dx)
+                            .with(c[f - 1], lam * dx)
+                            .with(c[f], -lam * dx)
                     }
                 };
                 let mut rows = Vec::with_capacity(n + 2);
-                for i in s..e {
-                    let f = i - s;
-                    rows.push((i, Lin::slot(i).plus(inv, &face(f)).plus(-inv, &face(f + 1))));
+                for (f, &i) in c.iter().enumerate() {
+                    let mut r = Lin::slot(i).plus(inv, &face(f)).plus(-inv, &face(f + 1));
+                    if self.reactions.is_some() {
+                        r = r.with(i, -k2_dt);
+                        r.constant += k1_dt;
+                    }
+                    rows.push((i, r));
                 }
                 if let Some(r) = reg_l {
                     rows.push((r, face(0)));
@@ -274,22 +448,20 @@ impl ContinuumStep<'_> {
                     rows.push((r, Lin::default().plus(-1.0, &face(n))));
                 }
                 b.update(&rows);
-                for &(f, var) in &faces {
-                    b.add_noise1(&noise_g(f), var);
-                }
             }
             Scheme::CrankNicolson => {
                 let h = 0.5 * lam;
+                let a = 0.5 * k2_dt;
                 let coupled_l = matches!(left, ContinuumEdge::Density { .. });
                 let coupled_r = matches!(right, ContinuumEdge::Density { .. });
-                let k: Vec<f64> = (s..e)
-                    .map(|i| {
-                        let l = if i > s {
+                let k: Vec<f64> = (0..n)
+                    .map(|f| {
+                        let l = if f > 0 {
                             1.0
                         } else {
                             f64::from(u8::from(coupled_l))
                         };
-                        let r = if i + 1 < e {
+                        let r = if f + 1 < n {
                             1.0
                         } else {
                             f64::from(u8::from(coupled_r))
@@ -297,58 +469,103 @@ impl ContinuumStep<'_> {
                         l + r
                     })
                     .collect();
-                // Right-hand side (I + h Lap) rho + boundary terms.
+                // Right-hand side ((1 - a) I + h Lap) rho + boundary terms + k1 dt.
                 let mut rows = Vec::with_capacity(n + 2);
-                for i in s..e {
+                for (f, &i) in c.iter().enumerate() {
                     let mut r = Lin::slot(i);
-                    r.terms[0].1 = 1.0 - h * k[i - s];
-                    if i > s {
-                        r = r.with(i - 1, h);
+                    r.terms[0].1 = 1.0 - h * k[f] - a;
+                    if f > 0 {
+                        r = r.with(c[f - 1], h);
                     } else {
                         r = match left {
                             ContinuumEdge::Density { g, .. } => r.plus(lam, g),
                             ContinuumEdge::Transfer { t } => r.plus(inv, t),
                         };
                     }
-                    if i + 1 < e {
-                        r = r.with(i + 1, h);
+                    if f + 1 < n {
+                        r = r.with(c[f + 1], h);
                     } else {
                         r = match right {
                             ContinuumEdge::Density { g, .. } => r.plus(lam, g),
                             ContinuumEdge::Transfer { t } => r.plus(inv, t),
                         };
                     }
+                    r.constant += k1_dt;
                     rows.push((i, r));
                 }
                 // Registers, old-level part: lambda dx (g - rho_end / 2).
                 if let (Some(r), ContinuumEdge::Density { g, .. }) = (reg_l, left) {
-                    rows.push((r, Lin::default().plus(lam * dx, g).with(s, -0.5 * lam * dx)));
+                    rows.push((
+                        r,
+                        Lin::default().plus(lam * dx, g).with(c[0], -0.5 * lam * dx),
+                    ));
                 }
                 if let (Some(r), ContinuumEdge::Density { g, .. }) = (reg_r, right) {
                     rows.push((
                         r,
                         Lin::default()
                             .plus(lam * dx, g)
-                            .with(e - 1, -0.5 * lam * dx),
+                            .with(c[n - 1], -0.5 * lam * dx),
                     ));
                 }
                 b.update(&rows);
-                for &(f, var) in &faces {
-                    b.add_noise1(&noise_g(f), var);
+                for (g, var) in &faces {
+                    b.add_noise1(g, *var);
                 }
-                let diag: Vec<f64> = k.iter().map(|k| 1.0 + h * k).collect();
-                let off = vec![-h; n];
-                b.tridiagonal_solve(s, &off, &diag, &off);
+                for (&i, &v) in c.iter().zip(&react_var) {
+                    b.add_noise1(&[(i, 1.0)], v);
+                }
+                let contiguous = c.iter().enumerate().all(|(f, &i)| i == c[0] + f);
+                if block.ring || !contiguous {
+                    // The matrix (1 + a) I - h Lap: cyclic on a ring (the seam an ordinary
+                    // face), else tridiagonal; applied as its dense inverse.
+                    let mut t = Mat::<f64>::zeros(n, n);
+                    for f in 0..n {
+                        t[(f, f)] = 1.0 + a + if block.ring { 0.0 } else { h * k[f] };
+                    }
+                    let faces = if block.ring { n } else { n - 1 };
+                    for f in 0..faces {
+                        let (p, q) = (f, (f + 1) % n);
+                        if block.ring {
+                            t[(p, p)] += h;
+                            t[(q, q)] += h;
+                        }
+                        t[(p, q)] -= h;
+                        t[(q, p)] -= h;
+                    }
+                    let tinv = t.partial_piv_lu().inverse();
+                    let rows: Vec<(usize, Lin)> = (0..n)
+                        .map(|p| {
+                            let mut l = Lin::default();
+                            for q in 0..n {
+                                l = l.with(c[q], tinv[(p, q)]);
+                            }
+                            (c[p], l)
+                        })
+                        .collect();
+                    b.update(&rows);
+                } else {
+                    let diag: Vec<f64> = k.iter().map(|k| 1.0 + h * k + a).collect();
+                    let off = vec![-h; n];
+                    b.tridiagonal_solve(c[0], &off, &diag, &off);
+                }
                 // Registers, new-level part: - lambda dx rho_end' / 2.
                 let mut rows = Vec::new();
                 if let Some(r) = reg_l {
-                    rows.push((r, Lin::slot(r).with(s, -0.5 * lam * dx)));
+                    rows.push((r, Lin::slot(r).with(c[0], -0.5 * lam * dx)));
                 }
                 if let Some(r) = reg_r {
-                    rows.push((r, Lin::slot(r).with(e - 1, -0.5 * lam * dx)));
+                    rows.push((r, Lin::slot(r).with(c[n - 1], -0.5 * lam * dx)));
                 }
                 b.update(&rows);
+                return;
             }
+        }
+        for (g, var) in &faces {
+            b.add_noise1(g, *var);
+        }
+        for (&i, &v) in c.iter().zip(&react_var) {
+            b.add_noise1(&[(i, 1.0)], v);
         }
     }
 }

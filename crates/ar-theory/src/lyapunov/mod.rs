@@ -6,6 +6,7 @@
 //! | [`discrete_symmetric`], [`continuous_symmetric`] | `A = Q L Q^T` (tridiagonal `A`: faer's tridiagonal divide and conquer directly), `C = Q [ (Q^T S Q)_ij / (1 - l_i l_j) ] Q^T` (continuous: `-(Q^T B Q)_ij / (l_i + l_j)`) | `O(n^3)` | `A` symmetric |
 //! | [`discrete_general`], [`continuous_general`] | real eigendecomposition `A = V D V^{-1}` (`D` block diagonal with `1x1` and `2x2` blocks), block-wise solve of the transformed equation, iterative refinement, fallback to [`discrete_doubling`] (continuous: Cayley transform + doubling) | `O(n^3)` | any stable `A` |
 //! | [`discrete_kronecker`], [`continuous_kronecker`] | dense `n^2 x n^2` LU of `I - A (x) A` (`I (x) A + A (x) I`) | `O(n^6)` | test oracle, small `n` |
+//! | [`discrete_conserving`] | the equation on the complement of a conserved direction `w` (`w^T A = w^T`, `S w = 0`), `C = Q Ct Q^T` with a Householder basis `Q` of `w^perp`, then one of the paths above | `O(n^3)` | closed systems (no reservoir, no reactions): `C w = 0`, the law conditional on the total |
 //!
 //! [`discrete`] and [`continuous`] pick the symmetric path when `A` is symmetric to
 //! round-off and the general path otherwise.
@@ -30,11 +31,13 @@
 //! below the rounding noise of `C - A C A^T` for the diffusion maps.
 
 mod band;
+mod conserving;
 mod doubling;
 mod general;
 mod kronecker;
 mod symmetric;
 
+pub use conserving::discrete_conserving;
 pub use doubling::{continuous_cayley_doubling, discrete_doubling};
 pub use general::{continuous_general, discrete_general};
 pub use kronecker::{continuous_kronecker, discrete_kronecker};
