@@ -581,14 +581,7 @@ fn summed(b: &[MassBalance]) -> (MassBalance, f64) {
     let mut s = MassBalance::default();
     let mut worst: f64 = 0.0;
     for x in b {
-        s.initial += x.initial;
-        s.current += x.current;
-        s.left_in += x.left_in;
-        s.left_out += x.left_out;
-        s.right_in += x.right_in;
-        s.right_out += x.right_out;
-        s.interface_to_continuum += x.interface_to_continuum;
-        s.interface_to_particles += x.interface_to_particles;
+        s.add(x);
         worst = worst.max(x.discrepancy().abs());
     }
     (s, worst)
@@ -602,6 +595,7 @@ fn balance_json(b: &[MassBalance]) -> serde_json::Value {
         "right_in": s.right_in, "right_out": s.right_out,
         "interface_to_continuum": s.interface_to_continuum,
         "interface_to_particles": s.interface_to_particles,
+        "created": s.created, "destroyed": s.destroyed,
         "discrepancy": s.discrepancy(),
         "max_abs_discrepancy_per_replica": worst,
     })

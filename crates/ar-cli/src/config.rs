@@ -6,7 +6,7 @@ use ar_core::system::{
     ContinuumKind, Coupling, DiffusionSystem, Layout, Param, ParticleKind, Platform, Scheme,
     SystemError, TrainSystem,
 };
-use ar_core::{Fill, Grid};
+use ar_core::{Boundary, Fill, Grid, Reactions};
 use serde::{Deserialize, Serialize};
 
 /// A config error: one line that names the key and the limit (exit code 2).
@@ -117,6 +117,22 @@ pub struct PhysicsConfig {
     pub left_velocity: Option<f64>,
     /// Velocity of the right platform.
     pub right_velocity: Option<f64>,
+    /// What lies beyond the left end: `reservoir` (default), `wall` or `periodic`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_boundary: Option<Boundary>,
+    /// What lies beyond the right end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right_boundary: Option<Boundary>,
+    /// Uniform initial density (required where no reservoir and no degradation fix the
+    /// mass).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_density: Option<f64>,
+    /// `k1`: particles created per unit length per unit time (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub creation_rate: Option<f64>,
+    /// `k2`: the death rate of each particle (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degradation_rate: Option<f64>,
 }
 
 /// `[method]`
@@ -344,6 +360,29 @@ impl Config {
                         ("physics.right_velocity", p.right_velocity.is_some()),
                     ],
                 )?;
+                let boundaries = [
+                    p.left_boundary.unwrap_or_default(),
+                    p.right_boundary.unwrap_or_default(),
+                ];
+                let density = |side: usize,
+                               key: &str,
+                               v: Option<f64>|
+                 -> Result<f64, ConfigError> {
+                    let (bkey, b) = (
+                        ["physics.left_boundary", "physics.right_boundary"][side],
+                        boundaries[side],
+                    );
+                    match (b, v) {
+                        (Boundary::Reservoir, v) => need(key, v),
+                        (_, None) => Ok(0.0),
+                        (_, Some(_)) => bad(format!(
+                            "{key} is given but {bkey} = \"{}\": a density belongs to a reservoir end only",
+                            b.name()
+                        )),
+                    }
+                };
+                let left_density = density(0, "physics.left_density", p.left_density)?;
+                let right_density = density(1, "physics.right_density", p.right_density)?;
                 let length = self.grid.length.unwrap_or(1.0);
                 let grid = Grid::new(cells, length).map_err(|e| ConfigError(e.to_string()))?;
                 let diffusion = need("physics.diffusion", p.diffusion)?;
@@ -352,13 +391,16 @@ impl Config {
                 let s = DiffusionSystem {
                     grid,
                     diffusion,
-                    left_density: need("physics.left_density", p.left_density)?,
-                    right_density: need("physics.right_density", p.right_density)?,
+                    left_density,
+                    right_density,
                     dt,
                     layout,
-                    boundaries: Default::default(),
-                    initial_density: None,
-                    reactions: Default::default(),
+                    boundaries,
+                    initial_density: p.initial_density,
+                    reactions: Reactions {
+                        creation: p.creation_rate.unwrap_or(0.0),
+                        degradation: p.degradation_rate.unwrap_or(0.0),
+                    },
                 };
                 s.validate().map_err(|e| t.explain(e, dt_max))?;
                 System::Diffusion(s)
@@ -370,6 +412,11 @@ impl Config {
                         ("physics.diffusion", p.diffusion.is_some()),
                         ("physics.left_density", p.left_density.is_some()),
                         ("physics.right_density", p.right_density.is_some()),
+                        ("physics.left_boundary", p.left_boundary.is_some()),
+                        ("physics.right_boundary", p.right_boundary.is_some()),
+                        ("physics.initial_density", p.initial_density.is_some()),
+                        ("physics.creation_rate", p.creation_rate.is_some()),
+                        ("physics.degradation_rate", p.degradation_rate.is_some()),
                     ],
                 )?;
                 let tau = need("physics.tau", p.tau)?;
@@ -512,5 +559,72 @@ steps = 100
         assert!(e.contains("latice-walkers"), "{e}");
         let e = err(&BASE.replace("left_density = 1000.0", "left_density = nan"));
         assert!(e.contains("physics.left_density"), "{e}");
+    }
+
+    /// The keys of SPEC §10: each error is one line naming the key.
+    #[test]
+    fn boundary_and_reaction_keys() {
+        let walls = BASE
+            .replace("left_density = 1000.0\n", "left_boundary = \"wall\"\n")
+            .replace(
+                "right_density = 1000.0\n",
+                "right_boundary = \"wall\"\ninitial_density = 1000.0\n",
+            );
+        let System::Diffusion(d) = parse(&walls).unwrap().resolve().unwrap() else {
+            panic!()
+        };
+        assert_eq!(d.boundaries, [Boundary::Wall; 2]);
+        assert!(d.is_closed());
+        let cases = [
+            (
+                walls.replace("initial_density = 1000.0\n", ""),
+                "physics.initial_density is required",
+            ),
+            (
+                walls.replace("initial_density = 1000.0", "initial_density = 1001.0"),
+                "physics.initial_density = 1001",
+            ),
+            (
+                walls.replace("left_boundary = \"wall\"", "left_boundary = \"periodic\""),
+                "periodic is both ends or neither",
+            ),
+            (
+                walls.replace("left_boundary = \"wall\"", "left_boundary = \"wal\""),
+                "wal",
+            ),
+            (
+                walls.replace(
+                    "initial_density = 1000.0",
+                    "initial_density = 1000.0\nleft_density = 5.0",
+                ),
+                "physics.left_density is given but physics.left_boundary = \"wall\"",
+            ),
+            (
+                BASE.replace(
+                    "left_density = 1000.0\n",
+                    "left_density = 1000.0\ndegradation_rate = -1.0\n",
+                ),
+                "physics.degradation_rate = -1",
+            ),
+            (
+                BASE.replace("right_density = 1000.0\n", ""),
+                "missing key physics.right_density",
+            ),
+        ];
+        for (text, want) in cases {
+            let e = err(&text);
+            assert!(e.contains(want), "{e} (wanted {want})");
+            assert!(!e.contains('\n'), "{e}");
+        }
+        // With degradation no initial density is needed; a ring with creation and decay.
+        let ring = walls.replace("\"wall\"", "\"periodic\"").replace(
+            "initial_density = 1000.0",
+            "creation_rate = 3000.0\ndegradation_rate = 3.0",
+        );
+        let System::Diffusion(d) = parse(&ring).unwrap().resolve().unwrap() else {
+            panic!()
+        };
+        assert!(d.is_periodic() && !d.is_closed());
+        assert_eq!(d.initial_profile(), vec![1000.0; 20]);
     }
 }

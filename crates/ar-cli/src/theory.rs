@@ -38,8 +38,14 @@ pub fn exact(sys: &System, lags: &[usize]) -> Result<Theory, String> {
                 .iter()
                 .map(|&k| Ok((k, s.lag(k).map_err(|e| e.to_string())?, None)))
                 .collect::<Result<Vec<_>, String>>()?;
-            let note = if d.layout.particle == ar_core::system::ParticleKind::GaussianWalkers {
+            let note = if s.solver == "multinomial" {
+                "exact: multinomial, conditional on the conserved total"
+            } else if s.solver == "product-poisson" {
+                "product-Poisson, uniform"
+            } else if d.layout.particle == ar_core::system::ParticleKind::GaussianWalkers {
                 "product-Poisson with the Gaussian-walker boundary layer (integral equation)"
+            } else if d.is_closed() {
+                "exact, conditional on the conserved total"
             } else if d.layout.handshake == ar_core::Fill::Rounded && d.layout.is_hybrid() {
                 "exact apart from the rounded handshake's variance, taken at E[f(1-f)] = 1/6"
             } else {

@@ -14,11 +14,18 @@
 //! - [`train`]: Figures 6 and 7, velocity correlations of the train-model hybrids.
 //! - [`dynamics`]: two-time correlations `<d rho_i(t + k) d rho_j(t)>` of pure particles and
 //!   the stochastic and deterministic hybrids against the exact theory `A^k C`.
+//! - [`morphogen`]: a source reservoir, a wall and degradation (SPEC §10): mean,
+//!   variance/mean and a covariance row of pure particles and both hybrids.
+//! - [`periodic`]: a particle patch in a periodic domain: variance/mean of lattice and
+//!   Gaussian walkers with either continuum.
 
+pub mod bounds;
 pub mod dynamics;
 pub mod dynamics_train;
 pub mod fig3;
 mod lagged;
+pub mod morphogen;
+pub mod periodic;
 pub mod train;
 
 use crate::config::{self, Config, ConfigError, System};
@@ -28,7 +35,15 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 /// The figures [`figure`] knows.
-pub const NAMES: [&str; 5] = ["fig3", "fig6", "fig7", "dynamics", "dynamics-train"];
+pub const NAMES: [&str; 7] = [
+    "fig3",
+    "fig6",
+    "fig7",
+    "dynamics",
+    "dynamics-train",
+    "morphogen",
+    "periodic",
+];
 
 /// A shipped config: its file name under `configs/figures/`, its text (embedded at build
 /// time) and the measured steps of the `--quick` variant.
@@ -59,6 +74,8 @@ pub fn shipped_configs() -> Vec<Shipped> {
     v.extend_from_slice(&train::configs());
     v.extend_from_slice(&dynamics::configs());
     v.extend_from_slice(&dynamics_train::configs());
+    v.extend_from_slice(&morphogen::configs());
+    v.extend_from_slice(&periodic::configs());
     v
 }
 
@@ -163,7 +180,9 @@ impl Ran {
 ///   and `fig3_summary.json`;
 /// - `fig6`, `fig7`: see [`train`];
 /// - `dynamics`: `dynamics.{png,svg}`, `dynamics.csv`, `dynamics_theory.csv` and
-///   `dynamics_summary.json`, see [`dynamics`].
+///   `dynamics_summary.json`, see [`dynamics`];
+/// - `morphogen`, `periodic`: `NAME.{png,svg}`, one CSV per run and `NAME_summary.json`,
+///   see [`morphogen`] and [`periodic`].
 ///
 /// # Errors
 /// An unknown name is a [`ConfigError`] (exit code 2) that lists the known ones, raised
@@ -184,6 +203,8 @@ pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
         "fig7" => train::fig7(out, quick)?,
         "dynamics" => dynamics::dynamics(out, quick)?,
         "dynamics-train" => dynamics_train::dynamics_train(out, quick)?,
+        "morphogen" => morphogen::morphogen(out, quick)?,
+        "periodic" => periodic::periodic(out, quick)?,
         _ => unreachable!("checked above"),
     }
     println!(
