@@ -1,7 +1,7 @@
 //! Hot kernels of `ar-particles`: one Gaussian-walker step per walker, one lattice-walker
-//! step per cell.
+//! step per cell; and the same with walls and reactions (SPEC §10).
 
-use ar_core::{seed, Fill, ParticleMethod};
+use ar_core::{seed, Boundary, Fill, ParticleMethod, Reactions};
 use ar_particles::{GaussianWalkers, LatticeWalkers, WalkerParams};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
@@ -49,5 +49,58 @@ fn lattice(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, gaussian, lattice);
+/// Walls at both ends and reactions at equilibrium: `k1 / k2` walkers per unit length, so
+/// the counts stay at `per_cell`; `k2 dt = 1e-3` (a death every thousand steps per walker).
+fn walled_reacting(mut p: WalkerParams, per_cell: f64) -> WalkerParams {
+    p.left_boundary = Boundary::Wall;
+    p.right_boundary = Boundary::Wall;
+    let k2 = 1e-3 / p.dt;
+    p.reactions = Reactions {
+        creation: k2 * per_cell / p.dx,
+        degradation: k2,
+    };
+    p
+}
+
+fn gaussian_bounds(c: &mut Criterion) {
+    let mut group = c.benchmark_group("gaussian_walkers_step_walls");
+    let base = params(100);
+    for (name, p) in [
+        (
+            "walls",
+            WalkerParams {
+                left_boundary: Boundary::Wall,
+                right_boundary: Boundary::Wall,
+                ..base
+            },
+        ),
+        ("walls_reactions", walled_reacting(base, 2000.0)),
+    ] {
+        let rho = 2000.0 / p.dx;
+        let mut rng = seed::stream(1, 0, seed::Component::Particles);
+        let mut w = GaussianWalkers::new(p, &vec![rho; p.cells], Fill::Poisson, &mut rng).unwrap();
+        group.throughput(Throughput::Elements(w.total()));
+        group.bench_function(BenchmarkId::new(name, w.total()), |b| {
+            b.iter(|| black_box(w.step(rho, rho, &mut rng)))
+        });
+    }
+    group.finish();
+}
+
+fn lattice_bounds(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lattice_walkers_cell_step_reactions");
+    for per_cell in [10.0, 1000.0, 100_000.0] {
+        let p = walled_reacting(params(100), per_cell);
+        let rho = per_cell / p.dx;
+        let mut rng = seed::stream(2, 0, seed::Component::Particles);
+        let mut w = LatticeWalkers::new(p, &vec![rho; p.cells], Fill::Poisson, &mut rng).unwrap();
+        group.throughput(Throughput::Elements(p.cells as u64));
+        group.bench_function(BenchmarkId::new("walkers_per_cell", per_cell), |b| {
+            b.iter(|| black_box(w.step(rho, rho, &mut rng)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, gaussian, lattice, gaussian_bounds, lattice_bounds);
 criterion_main!(benches);

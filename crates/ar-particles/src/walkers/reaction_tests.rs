@@ -198,3 +198,38 @@ fn gaussian_positions_mirror_at_walls_and_wrap_on_rings() {
         }
     }
 }
+
+/// The deaths of a cell have the `Bin(n, p)` law on both of their paths: the table (small
+/// `n`), geometric gaps (`n p < 10` beyond the table) and BTRS (`n p >= 10`); chi-square
+/// against the exact pmf at a false-positive rate of 1e-6 per case.
+#[test]
+fn deaths_are_binomial_on_every_path() {
+    use super::chi2::assert_fits;
+    use super::ReactionSamplers;
+    let dt = 1.0;
+    for (n, k2) in [(200u64, 0.01), (3000, 0.001), (2000, 0.02)] {
+        let r = Reactions {
+            creation: 0.0,
+            degradation: k2,
+        };
+        let p = r.death_probability(dt);
+        let mut s = ReactionSamplers::new(r, 1.0, dt).unwrap();
+        let mut rng = seed::stream(12, 0, seed::Component::Other(3));
+        let draws = 100_000usize;
+        let mut hist = vec![0.0f64; n as usize + 1];
+        for _ in 0..draws {
+            hist[s.deaths(n, &mut rng) as usize] += 1.0;
+        }
+        // ln pmf by ratios from k = 0.
+        let mut lp = n as f64 * (1.0 - p).ln();
+        let expected: Vec<f64> = (0..=n)
+            .map(|k| {
+                if k > 0 {
+                    lp += ((n - k + 1) as f64 / k as f64 * p / (1.0 - p)).ln();
+                }
+                lp.exp() * draws as f64
+            })
+            .collect();
+        assert_fits(&hist, &expected, &format!("n = {n}, p = {p}"));
+    }
+}

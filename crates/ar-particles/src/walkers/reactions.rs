@@ -35,10 +35,25 @@ impl ReactionSamplers {
         })
     }
 
-    /// Deaths among `n` walkers: `Bin(n, 1 - exp(-k2 dt))` (no draw for `n = 0`).
+    /// Deaths among `n` walkers: `Bin(n, 1 - exp(-k2 dt))` (no draw for `n = 0`). Where the
+    /// table would build a fresh inversion sampler (`n p < 10` beyond its cached `n`, whose
+    /// `q^n` set-up costs more than a draw) the deaths are counted by geometric gaps
+    /// instead ([`ReactionSamplers::survivors_before_death`]; the same law, about
+    /// `n p + 1` uniforms).
     #[inline]
     pub(crate) fn deaths<R: Rng + ?Sized>(&mut self, n: u64, rng: &mut R) -> u64 {
-        self.deaths.sample(n, rng)
+        if !self.deaths.builds_fresh(n) {
+            return self.deaths.sample(n, rng);
+        }
+        let mut k = 0;
+        let mut at = self.survivors_before_death(rng);
+        while at < n {
+            k += 1;
+            at = at
+                .saturating_add(1)
+                .saturating_add(self.survivors_before_death(rng));
+        }
+        k
     }
 
     /// Births in one cell: `Poisson(k1 dx dt)` (no draw when `k1 = 0`).

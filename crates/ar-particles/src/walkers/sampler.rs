@@ -143,6 +143,12 @@ impl BinomialTable {
         }
     }
 
+    /// Whether a draw for `n` would build a fresh rand_distr sampler (inversion beyond the
+    /// table, `n q < 10`): a caller with a cheaper exact method for that range may use it.
+    pub(crate) fn builds_fresh(&self, n: u64) -> bool {
+        n as usize >= self.table.len() && n <= self.inversion_max && self.q > 0.0
+    }
+
     /// One draw of `Bin(n, p)`; no draw at all for `n = 0`.
     #[inline]
     pub(crate) fn sample<R: Rng + ?Sized>(&mut self, n: u64, rng: &mut R) -> u64 {
