@@ -1,5 +1,5 @@
 //! Hot kernels of `ar-particles`: one Gaussian-walker step per walker, one lattice-walker
-//! step per cell; and the same with walls and reactions (SPEC §10).
+//! step per cell; and the same with walls and reactions.
 
 use ar_core::{seed, Boundary, Fill, ParticleMethod, Reactions};
 use ar_particles::{GaussianWalkers, LatticeWalkers, WalkerParams};

@@ -1,4 +1,4 @@
-//! Walls, periodic domains and linear reactions (SPEC §10) against the exact theory
+//! Walls, periodic domains and linear reactions against the exact theory
 //! (release mode): each method alone with walls and on a ring (closed: the law conditional
 //! on the total), every hybrid kind with a particle block in the middle of a ring, lattice
 //! walkers with reactions (product-Poisson), the explicit and Crank–Nicolson chemical

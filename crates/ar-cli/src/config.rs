@@ -561,7 +561,7 @@ steps = 100
         assert!(e.contains("physics.left_density"), "{e}");
     }
 
-    /// The keys of SPEC §10: each error is one line naming the key.
+    /// The boundary and reaction keys: each error is one line naming the key.
     #[test]
     fn boundary_and_reaction_keys() {
         let walls = BASE

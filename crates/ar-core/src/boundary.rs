@@ -1,4 +1,4 @@
-//! Outer boundaries of a diffusion domain and the linear reaction network (SPEC §10).
+//! Outer boundaries of a diffusion domain and the linear reaction network.
 //!
 //! - [`Boundary`]: what lies beyond one end of the domain: a reservoir (the Dirichlet
 //!   data of SPEC §1), a wall (no flux) or the other end (periodic).

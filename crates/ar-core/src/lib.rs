@@ -7,7 +7,7 @@
 //! - [`Fill`]: the `poisson` / `rounded` rules that put particles into reservoir and
 //!   handshake cells;
 //! - [`Boundary`], [`Reactions`]: reservoir, wall or periodic ends, and the linear reactions
-//!   `0 -> A`, `A -> 0` of SPEC §10;
+//!   `0 -> A`, `A -> 0`;
 //! - [`ParticleMethod`], [`ContinuumMethod`], [`Edge`], [`Crossings`]: the narrow interfaces
 //!   through which the coupler drives any particle or continuum method over a block of cells,
 //!   generic over the [`Conserved`] quantity (`f64` mass, or [`MassMomentum`] for trains);

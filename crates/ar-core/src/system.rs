@@ -344,7 +344,7 @@ pub struct DiffusionSystem {
     pub dt: f64,
     /// Methods and coupling.
     pub layout: Layout,
-    /// What lies beyond the left and right ends (SPEC §10; default two reservoirs). The
+    /// What lies beyond the left and right ends (default two reservoirs). The
     /// density of a non-reservoir end is not read.
     #[serde(default, skip_serializing_if = "two_reservoirs")]
     pub boundaries: [Boundary; 2],
@@ -378,7 +378,7 @@ impl DiffusionSystem {
     }
 
     /// A closed system: no reservoir and no reactions, so the total mass is conserved
-    /// exactly and the stationary law is conditional on it (SPEC §10).
+    /// exactly and the stationary law is conditional on it.
     pub fn is_closed(&self) -> bool {
         !self.has_reservoir(0) && !self.has_reservoir(1) && !self.reactions.is_active()
     }
@@ -465,7 +465,7 @@ impl DiffusionSystem {
         Ok(())
     }
 
-    /// The checks of SPEC §10: ends, rates, the initial density.
+    /// The checks of the ends, the reaction rates and the initial density.
     fn validate_ends(&self) -> Result<(), SystemError> {
         let [bl, br] = self.boundaries;
         if (bl == Boundary::Periodic) != (br == Boundary::Periodic) {

@@ -27,7 +27,7 @@ impl DiffusionRun {
     /// [`DiffusionSystem::initial_profile`] with Poisson counts (the equilibrium law of
     /// ideal walkers), drawn from the replica's [`Component::Initial`] stream; in a closed
     /// system (no reservoir, no reactions) every particle cell holds exactly
-    /// `initial_density dx` walkers instead, the same in every replica (SPEC §10).
+    /// `initial_density dx` walkers instead, the same in every replica.
     /// Continuum cells start at the profile. On a ring the continuum cells on both sides of
     /// the particle block are one block that wraps around (see [`Hybrid`]).
     ///

@@ -8,9 +8,9 @@
 //!
 //! Outer ends are reservoirs (the states given to [`Hybrid::builder`]) or walls
 //! ([`HybridBuilder::walls`]: the continuum block there steps against [`Edge::wall`], a
-//! particle block there was built with a wall end). On a ring ([`HybridBuilder::ring`],
-//! SPEC §10) the continuum cells on both sides of the particle block are *one* block that
-//! wraps around: it is given as the right block, its local cell 0 is the cell after the
+//! particle block there was built with a wall end). On a ring ([`HybridBuilder::ring`])
+//! the continuum cells on both sides of the particle block are *one* block that wraps
+//! around: it is given as the right block, its local cell 0 is the cell after the
 //! particle block and its last cell the one before it, with ordinary faces (flux and
 //! noise) across the seam; both of its ends are interfaces, so the hybrid has no outer
 //! books. A pure particle or pure continuum ring is a method built as a ring; the hybrid
@@ -99,7 +99,7 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
         self
     }
 
-    /// A ring (SPEC §10): with particles, the one continuum block (passed with
+    /// A ring: with particles, the one continuum block (passed with
     /// [`HybridBuilder::continuum_right`]) runs from the cell after the particle block
     /// around to the cell before it; without particles, or without continuum, the method
     /// itself is a ring.

@@ -1,7 +1,7 @@
 //! Train-model systems built from a [`TrainSystem`] (SPEC §5): event-driven particle trains
 //! (`ar_particles::trains::Trains`) on `layout.particle_cells` and the explicit train
 //! continuum (`ar_spde::train::TrainContinuum`) beside them, in the generic [`Hybrid`] with
-//! mass *and* momentum as the conserved quantity ([`MassMomentum`]):
+//! mass *and* momentum as the conserved quantity (`ar_core::MassMomentum`):
 //!
 //! - **Handshake**: during a particle step the continuum train next to an interface is a
 //!   platform for the particle block: `Fill::sample(n_c)` passengers (`layout.handshake`)

@@ -18,14 +18,14 @@ use serde::{Deserialize, Serialize};
 /// are discarded. Counts are binned after the move (cell `floor(x / dx)`, computed as
 /// `x * (1/dx)` and capped at `n - 1`).
 ///
-/// Ends (SPEC §10): a *wall* has no band and mirrors the walkers that cross it
+/// Ends: a *wall* has no band and mirrors the walkers that cross it
 /// (`x -> -x` on the left, `x -> 2 L - x` on the right, repeated while a walker lies
 /// outside: the image construction of Brownian motion reflected at the wall, exact for one
 /// step); on a *ring* (both ends periodic) a walker that leaves re-enters at the other end,
 /// `x mod L`, and there are no bands. Only walkers that leave `[0, L)` take this path, so
 /// the loop over the others is unchanged.
 ///
-/// Reactions (SPEC §10), after the move and the bands: every walker in the block dies with
+/// Reactions, after the move and the bands: every walker in the block dies with
 /// probability `p = 1 - exp(-k2 dt)` (drawn as geometric gaps between deaths in storage
 /// order, one uniform per death and one more), then each cell gains `Poisson(k1 dx dt)`
 /// walkers at positions uniform in the cell.
@@ -198,7 +198,7 @@ impl GaussianWalkers {
     }
 
     /// A block with exactly `walkers` walkers in each cell, at positions uniform in the
-    /// cell (the uniform start of a closed system, SPEC §10).
+    /// cell (the uniform start of a closed system).
     ///
     /// # Errors
     /// As [`GaussianWalkers::from_positions`].

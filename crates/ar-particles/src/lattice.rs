@@ -22,12 +22,12 @@ use serde::{Deserialize, Serialize};
 /// beyond), and its mean is exactly the explicit finite-difference scheme:
 /// `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
 ///
-/// Ends (SPEC §10): at a *wall* nothing is injected and the walkers that would hop out
+/// Ends: at a *wall* nothing is injected and the walkers that would hop out
 /// through it stay in the end cell (`N_0' = N_0 - R_0 + L_1` on the left); on a *ring*
 /// (both ends periodic) `L_0` arrives in the last cell and `R_{n-1}` in the first, and
 /// nothing is injected.
 ///
-/// Reactions (SPEC §10), after the hops, cell by cell: `D_i ~ Bin(N_i', 1 - exp(-k2 dt))`
+/// Reactions, after the hops, cell by cell: `D_i ~ Bin(N_i', 1 - exp(-k2 dt))`
 /// walkers die, then `B_i ~ Poisson(k1 dx dt)` are born; `N_i'' = N_i' - D_i + B_i`. Both
 /// laws preserve a product-Poisson state, so with Poisson reservoirs the stationary law
 /// stays product-Poisson at any `dt`. The cost is one binomial and one Poisson draw more
@@ -128,7 +128,7 @@ impl LatticeWalkers {
     }
 
     /// A block whose cell `i` holds exactly `walkers` walkers (the uniform start of a
-    /// closed system, SPEC §10).
+    /// closed system).
     ///
     /// # Errors
     /// As [`LatticeWalkers::from_counts`].

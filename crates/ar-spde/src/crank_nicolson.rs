@@ -22,7 +22,7 @@
 //! J^noise_0`, the average of the old and new Fick transfers plus the noise, and
 //! `mass' - mass = left + right` holds to unbiased round-off.
 //!
-//! **Reactions** (SPEC §10): the degradation `-k2 rho` is taken at `theta = 1/2` like the
+//! **Reactions**: the degradation `-k2 rho` is taken at `theta = 1/2` like the
 //! diffusion, half at each time level, so its new-level half `a = k2 dt / 2` sits in the
 //! matrix, `((1 + a) I - h Lap) rho' = ((1 - a) I + h Lap) rho + k1 dt + noise`; the
 //! creation `k1 dt` and the chemical Langevin noise `sqrt(dt (k1 + k2 max(0, rho)) / dx) xi`

@@ -229,7 +229,7 @@ impl Diffusion {
     }
 }
 
-/// The reaction part of the update from the old state (SPEC §10, chemical Langevin, Itô):
+/// The reaction part of the update from the old state (chemical Langevin, Itô):
 /// `out_i = k1 dt - death rho_i + sqrt(dt / dx) sqrt(k1 + k2 max(0, rho_i)) xi_i`, one
 /// standard normal per cell in cell order (`death = k2 dt` explicit, `k2 dt / 2`
 /// Crank–Nicolson); without reaction noise (a deterministic continuum) no draws.

@@ -21,11 +21,11 @@
 //!   the divergence of the face noise; one tridiagonal (Thomas) solve per step with factors
 //!   cached per edge-kind combination.
 //!
-//! - **walls and rings** (SPEC §10): a wall is [`Edge::wall()`](ar_core::Edge::wall), the
+//! - **walls and rings**: a wall is [`Edge::wall()`](ar_core::Edge::wall), the
 //!   prescribed transfer `0` (no Fick flux, no noise); a ring
 //!   ([`DiffusionParams::ring`]) joins the last cell to the first through an ordinary seam
 //!   face (explicit: one more face; Crank–Nicolson: the cyclic matrix by Sherman–Morrison);
-//! - **reactions** (SPEC §10, [`DiffusionParams::with_reactions`]): the chemical Langevin
+//! - **reactions** ([`DiffusionParams::with_reactions`]): the chemical Langevin
 //!   term `dt (k1 - k2 rho_i) + sqrt(dt (k1 + k2 max(0, rho_i)) / dx) xi_i`, from the
 //!   start-of-step density in the same update (explicit); Crank–Nicolson takes `-k2 rho` at
 //!   `theta = 1/2`, half of it in the implicit matrix (see the `crank_nicolson` module);

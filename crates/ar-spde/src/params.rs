@@ -27,10 +27,10 @@ pub struct DiffusionParams {
     /// `noisy[cells]` is not read.
     pub noisy: Vec<bool>,
     /// A ring: the last cell's right neighbour is the first cell, through an ordinary face
-    /// (the seam, local face `0`); the step's edges are then not read (SPEC §10).
+    /// (the seam, local face `0`); the step's edges are then not read.
     #[serde(default)]
     pub periodic: bool,
-    /// The chemical Langevin reaction term of `0 -> A`, `A -> 0` (SPEC §10).
+    /// The chemical Langevin reaction term of `0 -> A`, `A -> 0`.
     #[serde(default)]
     pub reactions: Reactions,
     /// Whether the reaction term carries its noise (a stochastic continuum) or is the mean

@@ -14,7 +14,7 @@
 //! - [`train`]: Figures 6 and 7, velocity correlations of the train-model hybrids.
 //! - [`dynamics`]: two-time correlations `<d rho_i(t + k) d rho_j(t)>` of pure particles and
 //!   the stochastic and deterministic hybrids against the exact theory `A^k C`.
-//! - [`morphogen`]: a source reservoir, a wall and degradation (SPEC §10): mean,
+//! - [`morphogen`]: a source reservoir, a wall and degradation: mean,
 //!   variance/mean and a covariance row of pure particles and both hybrids.
 //! - [`periodic`]: a particle patch in a periodic domain: variance/mean of lattice and
 //!   Gaussian walkers with either continuum.

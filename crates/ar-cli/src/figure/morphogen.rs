@@ -1,4 +1,4 @@
-//! `arsim figure morphogen`: a morphogen gradient (SPEC §10). A source reservoir on the
+//! `arsim figure morphogen`: a morphogen gradient. A source reservoir on the
 //! left, a wall on the right and degradation everywhere make an exponential-like profile
 //! (`cosh((L - x)/l) / cosh(L/l)`, `l = sqrt(D/k2)`); the hybrids put the continuum on the
 //! left, where copy numbers are high, and lattice walkers on the right, where they are low.

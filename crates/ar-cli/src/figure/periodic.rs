@@ -1,4 +1,4 @@
-//! `arsim figure periodic`: a hybrid on a periodic domain (SPEC §10), the geometry of the
+//! `arsim figure periodic`: a hybrid on a periodic domain, the geometry of the
 //! periodic hybrid codes of the literature: 100 cells, a particle patch of 22 cells
 //! (cells 40..61), the continuum cells on both sides of it one block across the seam.
 //! Closed (no reservoir, no reactions, exactly 100 walkers per cell at the start), so the

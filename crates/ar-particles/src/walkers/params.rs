@@ -28,7 +28,7 @@ pub struct WalkerParams {
     /// Beyond the right end face.
     #[serde(default)]
     pub right_boundary: Boundary,
-    /// Deaths and births after the hops (SPEC §10).
+    /// Deaths and births after the hops.
     #[serde(default)]
     pub reactions: Reactions,
 }

@@ -1,4 +1,4 @@
-//! The linear reactions of both walker methods (SPEC §10): after the hops every walker
+//! The linear reactions of both walker methods: after the hops every walker
 //! dies with probability `1 - exp(-k2 dt)`, then every cell gains `Poisson(k1 dx dt)`
 //! walkers (uniform in the cell for Gaussian walkers).
 

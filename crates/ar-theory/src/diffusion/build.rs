@@ -1,6 +1,6 @@
 //! The step map of a whole diffusion system: pure continuum, pure lattice walkers, and the
 //! lattice-walker hybrids (`particles-first` and `reflux`), per docs/algorithms.md, with
-//! reservoir, wall or periodic ends and the linear reactions (SPEC §10).
+//! reservoir, wall or periodic ends and the linear reactions.
 
 use super::steps::{
     lattice_step, Block, ContinuumEdge, ContinuumStep, ParticleEdge, RoundedHandshake,

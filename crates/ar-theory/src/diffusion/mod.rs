@@ -21,7 +21,7 @@
 //! | pure Gaussian walkers, one reservoir and one wall, no reactions | product-Poisson at the reservoir density (up to the band's `6 sigma` truncation) |
 //! | Gaussian walkers in a hybrid, with rounded reservoirs, or with reservoirs and reactions | [`TheoryError::NoTheory`] |
 //!
-//! Walls, rings and reactions (SPEC §10) enter the step maps as the simulators apply them:
+//! Walls, rings and reactions enter the step maps as the simulators apply them:
 //! a wall keeps the walkers that would hop out and is a no-flux, noise-free face for the
 //! continuum; a ring joins the end cells (a hybrid's continuum cells on both sides of the
 //! particle block are one block across the seam); deaths `Bin(N, 1 - exp(-k2 dt))` then

@@ -1,7 +1,7 @@
 //! One lattice-walker step and one continuum step as [`StepBuilder`] recordings, exactly as
 //! docs/algorithms.md defines them (0-based cells; densities `rho = N / dx` in the slots,
 //! transfers in the register slots in units of mass), with walls, rings and the linear
-//! reactions of SPEC §10.
+//! reactions.
 
 use crate::affine::{Lin, StepBuilder};
 use ar_core::system::Scheme;

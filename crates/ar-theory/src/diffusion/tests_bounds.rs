@@ -1,4 +1,4 @@
-//! The closed forms of SPEC §10: closed systems conditional on their total, reactions
+//! The closed forms of docs/models.md: closed systems conditional on their total, reactions
 //! keeping lattice walkers product-Poisson, Crank–Nicolson with reactions Poisson, and the
 //! structure of ring hybrids.
 
