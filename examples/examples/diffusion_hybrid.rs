@@ -25,6 +25,7 @@ pub fn main() {
             dt,
             left_fill: Fill::Poisson,
             right_fill: Fill::Poisson,
+            ..WalkerParams::default()
         };
         let mut init = stream(seed, replica, Component::Initial);
         let particles =
@@ -77,6 +78,9 @@ pub fn main() {
             coupling: Coupling::Reflux,
             substeps: k,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     let th = ar_theory::diffusion::diffusion(&sys).expect("exact theory");
     let rdx = rho / dx;

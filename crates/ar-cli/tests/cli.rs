@@ -101,6 +101,15 @@ fn bad_configs_are_refused_with_one_line() {
             ),
         "time.dt",
     );
+    // The explicit continuum with decay needs 4 lambda + degradation_rate dt <= 2
+    // (lambda = 0.025 here leaves degradation_rate dt <= 1.9, degradation_rate <= 4864).
+    refused(
+        &BASE.replace(
+            "right_density = 800.0",
+            "right_density = 800.0\ndegradation_rate = 6000.0",
+        ),
+        "degradation_rate",
+    );
 }
 
 #[test]

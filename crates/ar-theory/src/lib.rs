@@ -54,6 +54,9 @@
 //!         coupling: Coupling::ParticlesFirst,
 //!         substeps: 1,
 //!     },
+//!     boundaries: Default::default(),
+//!     initial_density: None,
+//!     reactions: Default::default(),
 //! });
 //! let request = ar_theory::Request { lags: vec![0, 5], ..Default::default() };
 //! let th = ar_theory::moments(&sys, &request).unwrap();
