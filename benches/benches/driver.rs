@@ -83,6 +83,9 @@ fn hybrid(c: &mut Criterion) {
             coupling: Coupling::ParticlesFirst,
             substeps: 1,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     let steps = 1 << 15;
     let mut g = c.benchmark_group("driver_hybrid_step_m20");

@@ -42,6 +42,9 @@ fn hybrid(n: usize) -> ar_theory::LinearStep {
             coupling: Coupling::Reflux,
             substeps: 2,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     };
     ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()
 }
@@ -91,6 +94,9 @@ fn equilibrium(n: usize) -> DiffusionSystem {
             coupling: Coupling::ParticlesFirst,
             substeps: 1,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -33,6 +33,8 @@ struct Case {
     block: std::ops::Range<usize>,
     handshake: Fill,
     coupling: Coupling,
+    /// A wall at the right end instead of the reservoir.
+    right_wall: bool,
 }
 
 impl Case {
@@ -46,6 +48,7 @@ impl Case {
             block: 0..10,
             handshake: Fill::Poisson,
             coupling: Coupling::ImplicitReflux,
+            right_wall: false,
         }
     }
 
@@ -65,6 +68,9 @@ impl Case {
         s.layout.coupling = self.coupling;
         s.layout.substeps = self.k;
         s.layout.handshake = self.handshake;
+        if self.right_wall {
+            s.boundaries[1] = ar_core::Boundary::Wall;
+        }
         s
     }
 }
@@ -127,6 +133,19 @@ fn implicit_reflux_k8_crank_nicolson_equilibrium() {
         301,
         1_000_000,
     );
+}
+
+#[test]
+fn implicit_reflux_k8_crank_nicolson_wall() {
+    // The continuum's far end is a wall: its response to the interface transfer solves the
+    // matrix with two Neumann rows.
+    let mut c = Case::new(
+        "implicit-reflux K = 8, CN, right wall, lambda_p 0.05",
+        8,
+        0.05,
+    );
+    c.right_wall = true;
+    check(c, 307, 600_000);
 }
 
 #[test]

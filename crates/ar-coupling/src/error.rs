@@ -41,6 +41,14 @@ pub enum CouplingError {
         /// First (0-based) cell of the particle block.
         start: usize,
     },
+    /// On a ring the continuum is one block, passed as the right block.
+    #[error("on a ring the continuum is one block from the particle block's right end around to its left end: pass it as the right block")]
+    RingLeftBlock,
+    /// `implicit-reflux` on a ring (one continuum block with interfaces at both ends).
+    #[error(
+        "method.coupling = \"implicit-reflux\" is not offered on a periodic domain; use \"reflux\""
+    )]
+    RingImplicitReflux,
     /// The two methods differ in cell width.
     #[error(
         "the particle method's dx = {particles} differs from the continuum's dx = {continuum}"

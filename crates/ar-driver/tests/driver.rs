@@ -42,6 +42,9 @@ fn diffusion() -> DiffusionSystem {
         right_density: 800.0,
         dt: 0.05 * grid.dx() * grid.dx(),
         layout: layout(ParticleKind::LatticeWalkers, 0..4),
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -41,6 +41,9 @@ fn system(lambda: f64, k: usize, scheme: Scheme, fill: Fill, gradient: bool) -> 
             coupling: Coupling::Reflux,
             substeps: k,
         },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
     }
 }
 

@@ -113,6 +113,32 @@ pub enum TheoryError {
         /// The segment length `L`.
         segment: usize,
     },
+    /// A closed system's step does not conserve the total it was said to conserve.
+    #[error("the step does not conserve the stated total: |w^T A - w^T| = {defect:e}, |w^T b| = {drift:e}")]
+    NotConserved {
+        /// Largest entry of `|w^T A - w^T|`.
+        defect: f64,
+        /// `|w^T b|`.
+        drift: f64,
+    },
+    /// A conserved direction that the noise does not respect (`S w != 0`).
+    #[error("the noise moves the conserved total: |S w| = {defect:e}")]
+    NoiseNotConserving {
+        /// `||S w||_2 / ||w||_2`.
+        defect: f64,
+    },
+    /// Creation without degradation and without a reservoir: the mass grows without bound.
+    #[error(
+        "no exact theory: creation_rate > 0 with degradation_rate = 0 and no reservoir: the mass grows \
+         without bound, there is no stationary state"
+    )]
+    UnboundedGrowth,
+    /// Gaussian walkers with a reservoir and reactions.
+    #[error(
+        "no exact theory: Gaussian walkers with a reservoir and reactions: the boundary layer of the \
+         reservoir band with reactions is not modelled; use lattice walkers"
+    )]
+    GaussianReservoirReactions,
     /// The system description itself is invalid.
     #[error(transparent)]
     System(#[from] SystemError),

@@ -8,11 +8,14 @@
 //! Layout: lattice walkers in cells `0..I` (the particle block at the left end), one
 //! continuum block `I..M` to its right, the outer reservoirs as in the system.
 
-use super::steps::{lattice_step, ContinuumEdge, ContinuumStep, ParticleEdge, RoundedHandshake};
+use super::steps::{
+    lattice_step, Block, ContinuumEdge, ContinuumStep, ParticleEdge, RoundedHandshake,
+};
 use super::{diffusion, implicit_reflux::response};
 use crate::affine::{Lin, LinearStep, StepBuilder};
 use crate::{Solver, Stationary, TheoryError};
 use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, ParticleKind};
+use ar_core::Boundary;
 
 /// A refluxing design (docs/refluxing.md). In every one the summed particle transfer ends
 /// up in the continuum block, so mass is conserved exactly.
@@ -74,7 +77,8 @@ const AUX: usize = 3;
 ///
 /// # Errors
 /// [`TheoryError::Parameter`] unless `sys` has lattice walkers on `0..I` (`0 < I < M`)
-/// and a continuum on `I..M`; otherwise as [`diffusion`].
+/// and a continuum on `I..M`, and, for the designs not shipped, reservoirs at both ends and
+/// no reactions; otherwise as [`diffusion`].
 pub fn reflux_design(
     sys: &DiffusionSystem,
     design: RefluxDesign,
@@ -104,6 +108,13 @@ pub fn reflux_design(
         _ => {}
     }
     sys.validate()?;
+    if sys.boundaries != [Boundary::Reservoir; 2] || sys.reactions.is_active() {
+        return Err(TheoryError::Parameter {
+            name: "physics.degradation_rate + creation_rate",
+            value: sys.reactions.degradation + sys.reactions.creation,
+            limit: "must be 0, with reservoir ends: the other designs are modelled between two reservoirs without reactions",
+        });
+    }
     let step = LinearStep::build(m, AUX, |b| {
         record(sys, design, b);
         Ok(())
@@ -131,6 +142,7 @@ fn record(sys: &DiffusionSystem, design: RefluxDesign, b: &mut StepBuilder) {
         dx,
         noise: 2.0 * sys.diffusion * sys.continuum_dt() / dx,
         noisy: &noisy,
+        reactions: None,
     };
     let rho_r = ContinuumEdge::Density {
         g: Lin::constant(sys.right_density),
@@ -142,7 +154,7 @@ fn record(sys: &DiffusionSystem, design: RefluxDesign, b: &mut StepBuilder) {
     };
     let lam_p = sys.lambda();
     let pe = l.particle_cells.end;
-    let (rb, n, k) = (pe..m, m - pe, l.substeps);
+    let (rb, n, k) = (Block::range(pe..m), m - pe, l.substeps);
     let hs = |g: Lin| ParticleEdge::Handshake {
         g,
         fill: l.handshake,
@@ -158,12 +170,12 @@ fn record(sys: &DiffusionSystem, design: RefluxDesign, b: &mut StepBuilder) {
         }
         RefluxDesign::TransferInSolve => {
             for _ in 0..k {
-                lattice_step(b, 0..pe, lam_p, dx, &res_l, &hs(Lin::slot(pe)));
+                lattice_step(b, 0..pe, lam_p, dx, (&res_l, &hs(Lin::slot(pe))), None);
             }
             let t = ContinuumEdge::Transfer {
                 t: Lin::slot(slot(P_R)),
             };
-            cont.record(b, rb, &t, &rho_r);
+            cont.record(b, &rb, &t, &rho_r);
         }
         RefluxDesign::ImplicitCorrection => {
             b.update(&[(slot(OLD), Lin::slot(pe))]);
@@ -171,13 +183,13 @@ fn record(sys: &DiffusionSystem, design: RefluxDesign, b: &mut StepBuilder) {
                 g: Lin::slot(pe - 1),
                 register: Some(slot(T_R)),
             };
-            cont.record(b, rb, &ghost, &rho_r);
+            cont.record(b, &rb, &ghost, &rho_r);
             for s in 0..k {
                 let t = s as f64 / k as f64;
                 let g = Lin::default().with(slot(OLD), 1.0 - t).with(pe, t);
-                lattice_step(b, 0..pe, lam_p, dx, &res_l, &hs(g));
+                lattice_step(b, 0..pe, lam_p, dx, (&res_l, &hs(g)), None);
             }
-            let w = response(l.scheme, cont.lambda, n, false);
+            let w = response(l.scheme, cont.lambda, n, false, false);
             let rows: Vec<(usize, Lin)> = (0..n)
                 .map(|j| {
                     let r = Lin::slot(pe + j)
@@ -191,13 +203,13 @@ fn record(sys: &DiffusionSystem, design: RefluxDesign, b: &mut StepBuilder) {
         RefluxDesign::Interleaved => {
             let exchange = |b: &mut StepBuilder| {
                 b.update(&[(slot(P_R), Lin::constant(0.0))]);
-                lattice_step(b, 0..pe, lam_p, dx, &res_l, &hs(Lin::slot(pe)));
+                lattice_step(b, 0..pe, lam_p, dx, (&res_l, &hs(Lin::slot(pe))), None);
                 b.update(&[(pe, Lin::slot(pe).with(slot(P_R), inv))]);
             };
             for _ in 0..k / 2 {
                 exchange(b);
             }
-            cont.record(b, rb, &closed, &rho_r);
+            cont.record(b, &rb, &closed, &rho_r);
             for _ in k / 2..k {
                 exchange(b);
             }
@@ -231,6 +243,9 @@ mod tests {
                 coupling: Coupling::Reflux,
                 substeps: k,
             },
+            boundaries: Default::default(),
+            initial_density: None,
+            reactions: Default::default(),
         }
     }
 
