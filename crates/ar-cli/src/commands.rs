@@ -86,6 +86,21 @@ pub enum Command {
         /// A folder written by `arsim run`, `theory` or `merge`.
         dir: PathBuf,
     },
+    /// Compare candidate designs by the exact theory's error against the pure-particle law
+    /// and a cost model; write advice.csv and print the cheapest within the tolerance.
+    Advise {
+        /// Config file (TOML): the base design.
+        config: PathBuf,
+        /// A key to vary and its values, e.g. `method.substeps=1,4,16` (repeatable).
+        #[arg(long = "vary", value_name = "KEY=LIST")]
+        vary: Vec<String>,
+        /// Largest relative error of mean and variance allowed (default 1 %).
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// Output folder (default `out/CONFIG_STEM-advice`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Merge the output folders of runs over disjoint replica slices (`--replicas A..B`)
     /// into exactly the statistics of one run over the whole range.
     Merge {
@@ -264,6 +279,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Advise {
+            config,
+            vary,
+            tolerance,
+            out,
+        } => crate::advise::command(&config, &vary, tolerance, out),
         Command::Check { config } => {
             let (_, sys) = load(&config)?;
             print!("{}", check_text(&sys));
@@ -735,14 +756,7 @@ fn summed(b: &[MassBalance]) -> (MassBalance, f64) {
     let mut s = MassBalance::default();
     let mut worst: f64 = 0.0;
     for x in b {
-        s.initial += x.initial;
-        s.current += x.current;
-        s.left_in += x.left_in;
-        s.left_out += x.left_out;
-        s.right_in += x.right_in;
-        s.right_out += x.right_out;
-        s.interface_to_continuum += x.interface_to_continuum;
-        s.interface_to_particles += x.interface_to_particles;
+        s.add(x);
         worst = worst.max(x.discrepancy().abs());
     }
     (s, worst)
@@ -756,6 +770,7 @@ fn balance_json(b: &[MassBalance]) -> serde_json::Value {
         "right_in": s.right_in, "right_out": s.right_out,
         "interface_to_continuum": s.interface_to_continuum,
         "interface_to_particles": s.interface_to_particles,
+        "created": s.created, "destroyed": s.destroyed,
         "discrepancy": s.discrepancy(),
         "max_abs_discrepancy_per_replica": worst,
     })

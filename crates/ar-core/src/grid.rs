@@ -65,6 +65,19 @@ pub fn dt_max(diffusion: f64, dx: f64) -> f64 {
     dx * dx / (2.0 * diffusion)
 }
 
+/// Whether the explicit scheme with linear decay at rate `degradation` (`-k2 rho` taken at
+/// the old level) is stable at step `dt`: its most negative eigenvalue is
+/// `1 - 4 lambda - k2 dt`, which must not pass `-1`, so `4 lambda + k2 dt <= 2`.
+/// Without decay this is `lambda <= 1/2`, the bound of [`dt_max`].
+pub fn explicit_stable(diffusion: f64, dx: f64, degradation: f64, dt: f64) -> bool {
+    4.0 * lambda(diffusion, dt, dx) + degradation * dt <= 2.0
+}
+
+/// The largest step [`explicit_stable`] allows: `2 / (4 D / dx^2 + k2)`.
+pub fn dt_max_decay(diffusion: f64, dx: f64, degradation: f64) -> f64 {
+    2.0 / (4.0 * diffusion / (dx * dx) + degradation)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -41,6 +41,14 @@ pub enum CouplingError {
         /// First (0-based) cell of the particle block.
         start: usize,
     },
+    /// On a ring the continuum is one block, passed as the right block.
+    #[error("on a ring the continuum is one block from the particle block's right end around to its left end: pass it as the right block")]
+    RingLeftBlock,
+    /// `implicit-reflux` on a ring (one continuum block with interfaces at both ends).
+    #[error(
+        "method.coupling = \"implicit-reflux\" is not offered on a periodic domain; use \"reflux\""
+    )]
+    RingImplicitReflux,
     /// The two methods differ in cell width.
     #[error(
         "the particle method's dx = {particles} differs from the continuum's dx = {continuum}"
@@ -59,6 +67,14 @@ pub enum CouplingError {
         /// Continuum step.
         continuum: f64,
         /// Particle steps per continuum step.
+        substeps: usize,
+    },
+    /// `particles-first` asked for with more than one substep.
+    #[error(
+        "method.substeps = {substeps} needs method.coupling = \"reflux\" or \"implicit-reflux\""
+    )]
+    SubstepsNeedUnequalSteps {
+        /// The substeps asked for.
         substeps: usize,
     },
     /// Refluxing with zero substeps.

@@ -5,6 +5,16 @@
 //! blocks, one on each side. Pure particle and pure continuum runs are its special cases.
 //! Diffusion (walkers + diffusion PDE, mass) and the train model (trains + the train
 //! continuum, mass and momentum) are two instances of it.
+//!
+//! Outer ends are reservoirs (the states given to [`Hybrid::builder`]) or walls
+//! ([`HybridBuilder::walls`]: the continuum block there steps against [`Edge::wall`], a
+//! particle block there was built with a wall end). On a ring ([`HybridBuilder::ring`])
+//! the continuum cells on both sides of the particle block are *one* block that wraps
+//! around: it is given as the right block, its local cell 0 is the cell after the
+//! particle block and its last cell the one before it, with ordinary faces (flux and
+//! noise) across the seam; both of its ends are interfaces, so the hybrid has no outer
+//! books. A pure particle or pure continuum ring is a method built as a ring; the hybrid
+//! then passes ends that such a method does not read.
 
 use crate::{Books, CouplingError, FluxRegister, MassBalance, Simulation, Streams};
 use ar_core::system::Coupling;
@@ -37,6 +47,12 @@ pub struct Hybrid<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> {
     right: Option<C>,
     /// The outer reservoirs (platforms), left and right.
     boundary: [State<P>; 2],
+    /// Which outer ends are walls (left, right).
+    #[serde(default)]
+    walls: [bool; 2],
+    /// A ring: the right block wraps around to the particle block's left end.
+    #[serde(default)]
+    ring: bool,
     coupling: Coupling,
     substeps: usize,
     books: Books<Quantity<P>>,
@@ -50,7 +66,9 @@ pub struct HybridBuilder<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> {
     left: Option<C>,
     right: Option<C>,
     boundary: [State<P>; 2],
-    substeps: Option<usize>,
+    walls: [bool; 2],
+    ring: bool,
+    substeps: Option<(Coupling, usize)>,
 }
 
 impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
@@ -73,24 +91,68 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
         self
     }
 
+    /// Walls at the outer ends marked `true` (left, right): a continuum block there steps
+    /// against [`Edge::wall`]; a particle block there must have been built with a wall end
+    /// (the reservoir state passed to it is not read).
+    pub fn walls(mut self, walls: [bool; 2]) -> Self {
+        self.walls = walls;
+        self
+    }
+
+    /// A ring: with particles, the one continuum block (passed with
+    /// [`HybridBuilder::continuum_right`]) runs from the cell after the particle block
+    /// around to the cell before it; without particles, or without continuum, the method
+    /// itself is a ring.
+    pub fn ring(mut self) -> Self {
+        self.ring = true;
+        self
+    }
+
     /// Unequal steps with refluxing: the continuum steps `substeps` particle steps at once
     /// (SPEC §4). Without this call the coupling is `particles-first` with equal steps.
     pub fn reflux(mut self, substeps: usize) -> Self {
-        self.substeps = Some(substeps);
+        self.substeps = Some((Coupling::Reflux, substeps));
         self
+    }
+
+    /// Unequal steps whose particle transfer enters the continuum's implicit solve (the
+    /// `implicit-reflux` coupling, `docs/refluxing.md`): the continuum steps `substeps`
+    /// particle steps at once with the interface closed, the handshake follows that step and
+    /// the transfer so far, and the transfer is given to the continuum by
+    /// [`ContinuumMethod::amend_transfer`].
+    pub fn implicit_reflux(mut self, substeps: usize) -> Self {
+        self.substeps = Some((Coupling::ImplicitReflux, substeps));
+        self
+    }
+
+    /// The coupling `coupling` with `substeps` particle steps per continuum step
+    /// (`particles-first` takes `substeps = 1` only).
+    ///
+    /// # Errors
+    /// [`CouplingError::SubstepsNeedUnequalSteps`] for `particles-first` with
+    /// `substeps != 1`.
+    pub fn coupling(self, coupling: Coupling, substeps: usize) -> Result<Self, CouplingError> {
+        Ok(match coupling {
+            Coupling::ParticlesFirst if substeps == 1 => self,
+            Coupling::ParticlesFirst => {
+                return Err(CouplingError::SubstepsNeedUnequalSteps { substeps })
+            }
+            Coupling::Reflux => self.reflux(substeps),
+            Coupling::ImplicitReflux => self.implicit_reflux(substeps),
+        })
     }
 
     /// Check the pieces and compose them.
     ///
     /// # Errors
-    /// [`CouplingError`] if the blocks do not tile the grid as stated, the methods differ in
-    /// cell width, the continuum step is not `substeps` particle steps, or there is nothing
-    /// to step.
+    /// [`CouplingError`] if the blocks do not tile the grid as stated (on a ring with
+    /// particles: a left block given), the methods differ in cell width, the continuum
+    /// step is not `substeps` particle steps, or there is nothing to step.
     pub fn build(self) -> Result<Hybrid<P, C>, CouplingError> {
         let (coupling, substeps) = match self.substeps {
             None => (Coupling::ParticlesFirst, 1),
-            Some(0) => return Err(CouplingError::NoSubsteps),
-            Some(k) => (Coupling::Reflux, k),
+            Some((_, 0)) => return Err(CouplingError::NoSubsteps),
+            Some(ck) => ck,
         };
         let (block, particles) = match self.particles {
             Some((b, p)) => (b, Some(p)),
@@ -105,7 +167,13 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
                 });
             }
             let left = blocks[0].map_or(0, |c| c.cells());
-            if left != block.start {
+            if self.ring && self.left.is_some() {
+                return Err(CouplingError::RingLeftBlock);
+            }
+            if self.ring && coupling == Coupling::ImplicitReflux && self.right.is_some() {
+                return Err(CouplingError::RingImplicitReflux);
+            }
+            if !self.ring && left != block.start {
                 return Err(CouplingError::Tiling {
                     left,
                     start: block.start,
@@ -140,6 +208,8 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
             left: self.left,
             right: self.right,
             boundary: self.boundary,
+            walls: self.walls,
+            ring: self.ring,
             coupling,
             substeps,
             books: Books::default(),
@@ -163,6 +233,8 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
             left: None,
             right: None,
             boundary: [left, right],
+            walls: [false; 2],
+            ring: false,
             substeps: None,
         }
     }
@@ -235,33 +307,56 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         if let Some(c) = &self.right {
             ok &= c.observe(&mut out[k..], m);
         }
+        if self.ring && self.particles.is_some() {
+            // Written from the particle block's first cell on: rotate to global order.
+            for c in 0..P::Q::OBSERVABLES {
+                out[c * m..(c + 1) * m].rotate_right(self.block.start);
+            }
+        }
         ok
+    }
+
+    /// The edge of a continuum block at outer end `side` (0 left, 1 right).
+    fn outer_edge(&self, side: usize) -> Edge<P::Q> {
+        if self.walls[side] || self.ring {
+            Edge::wall()
+        } else {
+            Edge::Density(self.boundary[side])
+        }
     }
 
     /// One continuum step (`substeps` particle steps).
     pub fn advance<R: Rng + ?Sized>(&mut self, rng_particles: &mut R, rng_continuum: &mut R) {
         if self.particles.is_none() {
+            let (el, er) = (self.outer_edge(0), self.outer_edge(1));
             let c = self.left.as_mut().expect("checked when built");
-            let [bl, br] = self.boundary;
-            let (jl, jr) = c.step(Edge::Density(bl), Edge::Density(br), rng_continuum);
+            let (jl, jr) = c.step(el, er, rng_continuum);
             self.books.add_left(jl);
             self.books.add_right(jr);
+            self.books.add_reacted(c.reacted());
             return;
         }
         match self.coupling {
             Coupling::ParticlesFirst => self.step_particles_first(rng_particles, rng_continuum),
             Coupling::Reflux => self.step_reflux(rng_particles, rng_continuum),
+            Coupling::ImplicitReflux => self.step_implicit_reflux(rng_particles, rng_continuum),
         }
     }
 
     /// The handshake (or outer reservoir) states beyond the particle block's two ends.
     fn edge_states(&self) -> (State<P>, State<P>) {
-        let l = self
-            .left
+        let before = if self.ring { &self.right } else { &self.left };
+        let l = before
             .as_ref()
             .map_or(self.boundary[0], |c| c.state(c.cells() - 1));
         let r = self.right.as_ref().map_or(self.boundary[1], |c| c.state(0));
         (l, r)
+    }
+
+    /// Whether the particle block's left and right ends are interfaces.
+    fn interfaces(&self) -> (bool, bool) {
+        let r = self.right.is_some();
+        (self.left.is_some() || (self.ring && r), r)
     }
 
     /// Move the particles once and book what crossed the outer faces; returns the net
@@ -272,24 +367,36 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         gr: State<P>,
         rng: &mut R,
     ) -> (P::Q, P::Q) {
+        let (il, ir) = self.interfaces();
         let p = self.particles.as_mut().expect("hybrid has particles");
         let c = p.step(gl, gr, rng);
-        let to_left = self.books.particles_left(&c, self.left.is_some());
-        let to_right = self.books.particles_right(&c, self.right.is_some());
+        self.books.add_reacted(p.reacted());
+        let to_left = self.books.particles_left(&c, il);
+        let to_right = self.books.particles_right(&c, ir);
         (to_left, to_right)
     }
 
     fn step_particles_first<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
         let (gl, gr) = self.edge_states();
         let (to_left, to_right) = self.particle_step(gl, gr, rp);
-        let [bl, br] = self.boundary;
+        let (el, er) = (self.outer_edge(0), self.outer_edge(1));
+        if self.ring {
+            // One block from the particle block's right end around to its left end.
+            if let Some(c) = self.right.as_mut() {
+                c.step(Edge::Transfer(to_right), Edge::Transfer(to_left), rc);
+                self.books.add_reacted(c.reacted());
+            }
+            return;
+        }
         if let Some(c) = self.left.as_mut() {
-            let (jl, _) = c.step(Edge::Density(bl), Edge::Transfer(to_left), rc);
+            let (jl, _) = c.step(el, Edge::Transfer(to_left), rc);
             self.books.add_left(jl);
+            self.books.add_reacted(c.reacted());
         }
         if let Some(c) = self.right.as_mut() {
-            let (_, jr) = c.step(Edge::Transfer(to_right), Edge::Density(br), rc);
+            let (_, jr) = c.step(Edge::Transfer(to_right), er, rc);
             self.books.add_right(jr);
+            self.books.add_reacted(c.reacted());
         }
     }
 
@@ -298,26 +405,39 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
         let (ghost_l, ghost_r) = (p.end_state(Side::Left), p.end_state(Side::Right));
         let (old_l, old_r) = self.edge_states();
         let [bl, br] = self.boundary;
+        let (el, er) = (self.outer_edge(0), self.outer_edge(1));
         for r in &mut self.registers {
             r.reset();
         }
         // 1. Provisional continuum steps, the particle cells next to the interfaces as
-        //    ghosts; the registers hold the continuum's own transfers into its blocks.
-        if let Some(c) = self.left.as_mut() {
-            let (jl, jr) = c.step(Edge::Density(bl), Edge::Density(ghost_l), rc);
-            self.books.add_left(jl);
-            self.registers[0].add_continuum(jr);
-        }
-        if let Some(c) = self.right.as_mut() {
-            let (jl, jr) = c.step(Edge::Density(ghost_r), Edge::Density(br), rc);
-            self.books.add_right(jr);
-            self.registers[1].add_continuum(jl);
+        //    ghosts; the registers hold the continuum's own transfers into its blocks
+        //    (register 0 at the particle block's left end, 1 at its right end).
+        if self.ring {
+            if let Some(c) = self.right.as_mut() {
+                let (jl, jr) = c.step(Edge::Density(ghost_r), Edge::Density(ghost_l), rc);
+                self.books.add_reacted(c.reacted());
+                self.registers[1].add_continuum(jl);
+                self.registers[0].add_continuum(jr);
+            }
+        } else {
+            if let Some(c) = self.left.as_mut() {
+                let (jl, jr) = c.step(el, Edge::Density(ghost_l), rc);
+                self.books.add_left(jl);
+                self.books.add_reacted(c.reacted());
+                self.registers[0].add_continuum(jr);
+            }
+            if let Some(c) = self.right.as_mut() {
+                let (jl, jr) = c.step(Edge::Density(ghost_r), er, rc);
+                self.books.add_right(jr);
+                self.books.add_reacted(c.reacted());
+                self.registers[1].add_continuum(jl);
+            }
         }
         let (prov_l, prov_r) = self.edge_states();
         // 2. Particle substeps, handshakes interpolated linearly in time (an outer
         //    reservoir is passed as it is, not through the interpolation).
         let k = self.substeps as f64;
-        let (has_l, has_r) = (self.left.is_some(), self.right.is_some());
+        let (has_l, has_r) = self.interfaces();
         for s in 0..self.substeps {
             let t = s as f64 / k;
             let gl = if has_l {
@@ -335,11 +455,85 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
             self.registers[1].add_particles(to_right);
         }
         // 3. Reflux: replace the continuum's interface transfer by the particles'.
-        if let Some(c) = self.left.as_mut() {
+        let before = if self.ring {
+            &mut self.right
+        } else {
+            &mut self.left
+        };
+        if let Some(c) = before.as_mut() {
             c.add(c.cells() - 1, self.registers[0].correction());
         }
         if let Some(c) = self.right.as_mut() {
             c.add(0, self.registers[1].correction());
+        }
+    }
+}
+
+impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> Hybrid<P, C> {
+    /// `implicit-reflux` (docs/refluxing.md, docs/algorithms.md): one continuum step with the
+    /// interface closed (`Edge::Transfer` of nothing: no Fick flux, no noise there), `K`
+    /// particle substeps whose handshake `s` is the continuum interface cell interpolated to
+    /// `s/K` between its old and new states and shifted by the particle transfer so far at
+    /// the continuum's own response to it, then the summed transfer given to the continuum
+    /// through its implicit operator ([`ContinuumMethod::amend_transfer`]), which books any
+    /// change it makes at the block's outer face.
+    fn step_implicit_reflux<R: Rng + ?Sized>(&mut self, rp: &mut R, rc: &mut R) {
+        let (old_l, old_r) = self.edge_states();
+        let [bl, br] = self.boundary;
+        let (el, er) = (self.outer_edge(0), self.outer_edge(1));
+        let none = Edge::Transfer(P::Q::default());
+        for r in &mut self.registers {
+            r.reset();
+        }
+        // 1. The continuum step with the interfaces closed.
+        if let Some(c) = self.left.as_mut() {
+            let (jl, _) = c.step(el, none, rc);
+            self.books.add_left(jl);
+            self.books.add_reacted(c.reacted());
+        }
+        if let Some(c) = self.right.as_mut() {
+            let (_, jr) = c.step(none, er, rc);
+            self.books.add_right(jr);
+            self.books.add_reacted(c.reacted());
+        }
+        let (new_l, new_r) = self.edge_states();
+        let resp_l = self
+            .left
+            .as_ref()
+            .map_or(0.0, |c| c.transfer_response(Side::Right));
+        let resp_r = self
+            .right
+            .as_ref()
+            .map_or(0.0, |c| c.transfer_response(Side::Left));
+        // 2. Particle substeps against the interpolated, transfer-shifted handshakes.
+        let k = self.substeps as f64;
+        let (has_l, has_r) = (self.left.is_some(), self.right.is_some());
+        for s in 0..self.substeps {
+            let t = s as f64 / k;
+            let gl = if has_l {
+                let so_far = self.registers[0].particle_transfer();
+                P::Q::shift(P::Q::lerp(old_l, new_l, t), so_far, resp_l)
+            } else {
+                bl
+            };
+            let gr = if has_r {
+                let so_far = self.registers[1].particle_transfer();
+                P::Q::shift(P::Q::lerp(old_r, new_r, t), so_far, resp_r)
+            } else {
+                br
+            };
+            let (to_left, to_right) = self.particle_step(gl, gr, rp);
+            self.registers[0].add_particles(to_left);
+            self.registers[1].add_particles(to_right);
+        }
+        // 3. The transfer through the continuum's implicit operator.
+        if let Some(c) = self.left.as_mut() {
+            let far = c.amend_transfer(Side::Right, self.registers[0].particle_transfer());
+            self.books.add_left(far);
+        }
+        if let Some(c) = self.right.as_mut() {
+            let far = c.amend_transfer(Side::Left, self.registers[1].particle_transfer());
+            self.books.add_right(far);
         }
     }
 }

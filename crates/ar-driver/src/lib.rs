@@ -50,6 +50,9 @@
 //!         coupling: Coupling::ParticlesFirst,
 //!         substeps: 1,
 //!     },
+//!     boundaries: Default::default(),
+//!     initial_density: None,
+//!     reactions: Default::default(),
 //! };
 //! let plan = Plan::default()
 //!     .with_seed(1)

@@ -28,8 +28,19 @@ pub enum SpdeError {
         /// `D dt / dx^2`.
         lambda: f64,
     },
-    /// A rate that must be non-negative and finite is not (`right_rate`,
-    /// `left_rate`).
+    /// The explicit scheme with decay breaks `4 lambda + k2 dt <= 2` (the old-level `-k2 rho`
+    /// term and the diffusion together; `ar_core::grid::explicit_stable`).
+    #[error("dt: the continuum step {dt} exceeds the explicit stability limit with degradation_rate = {degradation}: dt_max = {dt_max} (4 lambda + degradation_rate dt must not exceed 2)")]
+    ExplicitDecayUnstable {
+        /// The continuum step.
+        dt: f64,
+        /// The largest stable step `2 / (4 D / dx^2 + k2)`.
+        dt_max: f64,
+        /// `k2`.
+        degradation: f64,
+    },
+    /// A rate that must be non-negative and finite is not (`right_rate`, `left_rate`,
+    /// `creation_rate`, `degradation_rate`).
     #[error("{key} = {value} must be non-negative and finite")]
     NegativeRate {
         /// The parameter.

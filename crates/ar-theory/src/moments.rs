@@ -63,6 +63,14 @@ pub enum TheoryKind {
     GaussianBoundaryLayer,
     /// The train model's linear-noise approximation (`O(1/nbar)` corrections dropped).
     LinearNoise,
+    /// Exact for a closed system (no reservoir, no reactions): the law conditional on the
+    /// conserved total, `C 1 = 0`.
+    Conditional,
+    /// Closed Gaussian walkers: the multinomial law given the total.
+    Multinomial,
+    /// Gaussian walkers without a boundary layer (no reservoir, or one reservoir and one
+    /// wall): a uniform product-Poisson law.
+    ProductPoisson,
 }
 
 impl fmt::Display for TheoryKind {
@@ -79,6 +87,9 @@ impl fmt::Display for TheoryKind {
                 "product-Poisson with the Gaussian-walker boundary layer (integral equation)"
             }
             TheoryKind::LinearNoise => "linear-noise approximation (O(1/nbar) corrections dropped)",
+            TheoryKind::Conditional => "exact, conditional on the conserved total",
+            TheoryKind::Multinomial => "exact: multinomial, conditional on the conserved total",
+            TheoryKind::ProductPoisson => "product-Poisson, uniform",
         })
     }
 }
@@ -91,6 +102,12 @@ pub enum Solver {
     Lyapunov(Path),
     /// The quadrature of the Gaussian-walker integral equation.
     GaussianIntegralEquation,
+    /// Closed form: the multinomial law of uniform walkers given their total (closed
+    /// Gaussian-walker systems).
+    Multinomial,
+    /// Closed form: a uniform product-Poisson law (Gaussian walkers without a reservoir but
+    /// with reactions, or with one reservoir and one wall).
+    ProductPoisson,
     /// One of the train theories (`LinearNoise`, `DiscreteContinuum`, `DiscreteHybrid`).
     Train(TrainTheoryKind),
 }
@@ -102,6 +119,8 @@ impl Solver {
         match self {
             Solver::Lyapunov(p) => p.name(),
             Solver::GaussianIntegralEquation => "gaussian-integral-equation",
+            Solver::Multinomial => "multinomial",
+            Solver::ProductPoisson => "product-poisson",
             Solver::Train(TrainTheoryKind::LinearNoise) => "LinearNoise",
             Solver::Train(TrainTheoryKind::DiscreteContinuum) => "DiscreteContinuum",
             Solver::Train(TrainTheoryKind::DiscreteHybrid) => "DiscreteHybrid",
@@ -191,8 +210,14 @@ pub fn moments(sys: &System, request: &Request) -> Result<Moments, TheoryError> 
                     })
                     .collect()
             };
-            let kind = if d.layout.particle == ParticleKind::GaussianWalkers {
+            let kind = if s.solver == Solver::Multinomial {
+                TheoryKind::Multinomial
+            } else if s.solver == Solver::ProductPoisson {
+                TheoryKind::ProductPoisson
+            } else if d.layout.particle == ParticleKind::GaussianWalkers {
                 TheoryKind::GaussianBoundaryLayer
+            } else if d.is_closed() {
+                TheoryKind::Conditional
             } else if d.layout.handshake == Fill::Rounded && d.layout.is_hybrid() {
                 TheoryKind::RoundedHandshake(crate::diffusion::Options::default().rounded_handshake)
             } else {
