@@ -520,7 +520,7 @@ steps = 100
         let c = with_key(&cfg, "method.particle_cells", &scalar("[3, 8]")).unwrap();
         assert_eq!(
             (c.method.interface, c.method.particle_cells),
-            (None, Some([3, 8]))
+            (None, Some(vec![3, 8]))
         );
         let v = parse_vary("method.particle_cells=[1, 8],[3, 10]").unwrap();
         assert_eq!(v.values.len(), 2);

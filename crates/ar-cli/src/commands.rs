@@ -64,6 +64,9 @@ pub enum Command {
         /// Output folder (default `out/CONFIG_STEM-theory`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier run or theory in `--out` (only arsim's files are removed).
+        #[arg(long)]
+        force: bool,
     },
     /// Validate a config and print its derived numbers.
     Check {
@@ -260,17 +263,19 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             report_run(&out, &shard.result, &th);
             Ok(())
         }
-        Command::Theory { config, out } => {
+        Command::Theory { config, out, force } => {
             let (cfg, sys) = load(&config)?;
+            crate::limits::check_theory(&sys, cfg.measure.lags.len())?;
             let spectrum = cfg
                 .measure
                 .spectrum(sys.cells(), cfg.time.steps)
                 .ok()
                 .flatten();
-            let th = theory::exact_with(&sys, &cfg.measure.lags, spectrum.as_ref())
-                .map_err(|r| anyhow::anyhow!("no exact theory for this config: {r}"))?;
             let dir = out.unwrap_or_else(|| default_out(&config, "-theory"));
-            theory_files(&cfg, &sys, &th)?.write(&dir)?;
+            let owner = RunDir::claim(&dir, Claim::Fresh { force })?;
+            let th = theory::exact_with(&sys, &cfg.measure.lags, spectrum.as_ref())
+                .map_err(|r| ConfigError(format!("no exact theory for this config: {r}")))?;
+            owner.publish(&theory_files(&cfg, &sys, &th)?, |_| Ok(()))?;
             println!(
                 "theory written to {} (solver {}, relative residual {:.2e})",
                 dir.display(),
@@ -286,7 +291,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
         } => crate::advise::command(&config, &vary, tolerance, out),
         Command::Check { config } => {
-            let (_, sys) = load(&config)?;
+            let (cfg, sys) = load(&config)?;
+            crate::limits::check_run(&sys, &run_plan(&cfg, &sys, &RunOverrides::default())?)?;
             print!("{}", check_text(&sys));
             Ok(())
         }
@@ -564,6 +570,18 @@ pub fn run_plan(cfg: &Config, sys: &System, over: &RunOverrides) -> Result<Plan,
             plan.steps, plan.sample_every
         )));
     }
+    if let Some(&k) = plan.lags.iter().max() {
+        // A lag needs a partner `k` steps earlier: beyond half the run, fewer than half the
+        // samples have one (and beyond the run, none: an all-zero lag file).
+        if k as u64 > plan.steps / 2 {
+            return Err(ConfigError(format!(
+                "measure.lags: lag {k} exceeds half the measured steps ({} of {}); lags must be at most steps / 2",
+                plan.steps / 2,
+                plan.steps
+            )));
+        }
+    }
+    crate::limits::check_run(sys, &plan)?;
     Ok(plan)
 }
 

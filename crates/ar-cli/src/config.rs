@@ -149,7 +149,7 @@ pub struct MethodConfig {
     /// Particle cells counted from the left.
     pub interface: Option<usize>,
     /// Particle block `[a, b]`, 1-based inclusive.
-    pub particle_cells: Option<[usize; 2]>,
+    pub particle_cells: Option<Vec<usize>>,
     /// Half-stochastic: faces `0..noisy_faces` carry noise.
     pub noisy_faces: Option<usize>,
     /// Handshake fill (default poisson).
@@ -283,12 +283,9 @@ impl MeasureConfig {
 }
 
 /// Turn a TOML parse error into one line: the message and the section and line it is in.
-fn toml_error(text: &str, e: &toml::de::Error) -> ConfigError {
-    let msg = e.message().trim().replace('\n', " ");
-    let Some(span) = e.span() else {
-        return ConfigError(format!("config: {msg}"));
-    };
-    let before = &text[..span.start.min(text.len())];
+/// The line and `[section]` of a byte offset of the config text.
+fn place(text: &str, at: usize) -> (usize, String) {
+    let before = &text[..at.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let section = before
         .lines()
@@ -298,15 +295,63 @@ fn toml_error(text: &str, e: &toml::de::Error) -> ConfigError {
             (t.starts_with('[') && t.ends_with(']')).then(|| t.to_string())
         })
         .unwrap_or_else(|| "top level".into());
-    ConfigError(format!("config: {msg} (in {section}, line {line})"))
+    (line, section)
+}
+
+/// One line for a parse failure: the key the user wrote (`section.key`, from the path the
+/// deserializer had reached), what is wrong with it in plain words, and its line.
+fn parse_error(text: &str, e: &serde_path_to_error::Error<toml::de::Error>) -> ConfigError {
+    let inner = e.inner();
+    let msg = inner.message().trim().replace('\n', " ");
+    let path = e.path().to_string();
+    let path = (path != ".").then_some(path);
+    // serde names the missing or unknown field in the message; the path is its table.
+    let field = |prefix: &str| {
+        msg.strip_prefix(prefix)
+            .and_then(|r| r.split('`').next())
+            .map(str::to_string)
+    };
+    let join = |table: &Option<String>, f: &str| match table {
+        Some(t) => format!("{t}.{f}"),
+        None => f.to_string(),
+    };
+    let (key, what) = if let Some(f) = field("missing field `") {
+        (Some(join(&path, &f)), "is required".to_string())
+    } else if let Some(f) = field("unknown field `") {
+        let rest = msg
+            .split_once(", expected")
+            .map_or(String::new(), |(_, r)| format!(" (expected{r})"));
+        let key = match &path {
+            Some(p) if p == &f || p.ends_with(&format!(".{f}")) => p.clone(),
+            _ => join(&path, &f),
+        };
+        (Some(key), format!("is not a known key{rest}"))
+    } else {
+        let plain = msg
+            .replace("expected usize", "expected a whole number")
+            .replace("expected u64", "expected a whole number")
+            .replace("expected f64", "expected a number");
+        (path, format!("is not valid: {plain}"))
+    };
+    let at = inner.span().map(|s| place(text, s.start));
+    match (key, at) {
+        (Some(k), Some((line, _))) => ConfigError(format!("config: {k} {what} (line {line})")),
+        (Some(k), None) => ConfigError(format!("config: {k} {what}")),
+        (None, Some((line, section))) => {
+            ConfigError(format!("config: {what} (in {section}, line {line})"))
+        }
+        (None, None) => ConfigError(format!("config: {what}")),
+    }
 }
 
 /// Parse a config text.
 ///
 /// # Errors
-/// Unknown or missing keys, wrong types, unknown method names: one line each.
+/// Unknown or missing keys, wrong types, unknown method names: one line each, naming the
+/// key as `section.key`.
 pub fn parse(text: &str) -> Result<Config, ConfigError> {
-    toml::from_str(text).map_err(|e| toml_error(text, &e))
+    serde_path_to_error::deserialize(toml::Deserializer::new(text))
+        .map_err(|e| parse_error(text, &e))
 }
 
 fn need(key: &str, v: Option<f64>) -> Result<f64, ConfigError> {
@@ -460,7 +505,7 @@ impl Config {
     fn layout(&self, cells: usize) -> Result<Layout, ConfigError> {
         let m = &self.method;
         let hybrid = m.particle != ParticleKind::None && m.continuum != ContinuumKind::None;
-        let particle_cells = match (m.interface, m.particle_cells) {
+        let particle_cells = match (m.interface, m.particle_cells.as_deref()) {
             (Some(_), Some(_)) => {
                 return bad("method.interface and method.particle_cells are both given: give one")
             }
@@ -470,13 +515,18 @@ impl Config {
                 }
                 0..i
             }
-            (None, Some([a, b])) => {
+            (None, Some(&[a, b])) => {
                 if a == 0 || b < a || b > cells {
                     return bad(format!(
                         "method.particle_cells = [{a}, {b}] must satisfy 1 <= a <= b <= {cells}"
                     ));
                 }
                 a - 1..b
+            }
+            (None, Some(other)) => {
+                return bad(format!(
+                    "method.particle_cells = {other:?} must be two cells [first, last]"
+                ))
             }
             (None, None) if hybrid => {
                 return bad("missing key method.interface (or method.particle_cells) for a hybrid")
@@ -538,7 +588,7 @@ steps = 100
     #[test]
     fn errors_name_the_key() {
         let e = err(&BASE.replace("cells = 20", "cells = 20\ncelss = 3"));
-        assert!(e.contains("celss") && e.contains("[grid]"), "{e}");
+        assert!(e.contains("grid.celss"), "{e}");
         assert!(!e.contains('\n'));
         let e = err(&BASE.replace("diffusion = 1.0\n", ""));
         assert!(e.contains("physics.diffusion"), "{e}");

@@ -39,6 +39,7 @@ pub mod advise;
 pub mod commands;
 pub mod config;
 pub mod figure;
+pub mod limits;
 pub mod output;
 pub mod plot;
 pub mod run;

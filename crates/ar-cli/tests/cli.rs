@@ -101,6 +101,35 @@ fn bad_configs_are_refused_with_one_line() {
             ),
         "time.dt",
     );
+    // Keys named for every kind of parse failure: wrong type, missing key, unknown variant.
+    refused(&BASE.replace("cells = 8", "cells = 8.0"), "grid.cells");
+    refused(&BASE.replace("steps = 4000\n", ""), "time.steps");
+    refused(
+        &BASE.replace("\"stochastic\"", "\"stochastik\""),
+        "method.continuum",
+    );
+    refused(
+        &BASE.replace("interface = 4", "particle_cells = [3, 5, 7, 9]"),
+        "method.particle_cells",
+    );
+    // Sizes checked before allocation: memory estimates name the key that drives them.
+    refused(
+        &BASE.replace("cells = 8", "cells = 1000000000"),
+        "grid.cells",
+    );
+    refused(
+        &BASE.replace("replicas = 3", "replicas = 1000000000000"),
+        "run.replicas",
+    );
+    refused(
+        &BASE.replace("left_density = 400.0", "left_density = 1e300"),
+        "physics.left_density",
+    );
+    // A lag beyond half the run leaves (almost) no pairs.
+    refused(
+        &BASE.replace("[run]", "[measure]\nlags = [3000]\n[run]"),
+        "measure.lags",
+    );
     // The explicit continuum with decay needs 4 lambda + degradation_rate dt <= 2
     // (lambda = 0.025 here leaves degradation_rate dt <= 1.9, degradation_rate <= 4864).
     refused(

@@ -133,6 +133,35 @@ impl Plan {
         ar_core::stats::CovarianceStats::batch_len_for(self.samples(), self.batches)
     }
 
+    /// An upper estimate of the bytes the built-in statistics of one replica hold for a
+    /// simulation with `observables` values per step: each covariance statistic keeps a mean
+    /// and an `n x n` second moment per batch plus the open one, and a sample block; each lag
+    /// keeps one on the stacked `2 d` vector and a ring of `max lag + 1` observations; the
+    /// spectrum one accumulator per (mode, frequency) plus the segment's twiddles. Computed
+    /// in `f64` so that absurd sizes do not overflow.
+    pub fn statistics_bytes(&self, observables: usize) -> f64 {
+        let f = 8.0;
+        let batches = self.batches.min(self.samples().max(1)) as f64 + 1.0;
+        let cov = |n: f64| f * (batches * (n + n * n) + ar_core::stats::BLOCK as f64 * n);
+        let d = if self.velocities {
+            observables as f64 / 2.0
+        } else {
+            observables as f64
+        };
+        let groups = if self.velocities { 2.0 } else { 1.0 };
+        let depth = self
+            .lags
+            .iter()
+            .copied()
+            .max()
+            .map_or(0.0, |k| k as f64 + 1.0);
+        let lags = self.lags.len() as f64 * groups * cov(2.0 * d) + f * depth * observables as f64;
+        let spectrum = self.spectrum.as_ref().map_or(0.0, |s| {
+            16.0 * (s.modes.len() * s.frequencies.len()) as f64 * (1.0 + s.segment as f64)
+        });
+        groups * cov(d) + lags + spectrum
+    }
+
     /// Check everything that does not depend on the simulation (the spectrum modes are
     /// checked against the cell count when the first replica is built).
     ///

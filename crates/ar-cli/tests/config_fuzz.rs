@@ -1,0 +1,123 @@
+//! The config front end under generated input: 10^5 texts made from a valid config by
+//! deleting, duplicating and replacing lines, replacing values by values of other kinds, and
+//! flipping characters. Parsing, resolving and planning never panic, and every refusal is
+//! one line that names what it refuses.
+
+use ar_cli::commands::{run_plan, RunOverrides};
+use ar_cli::config;
+use proptest::prelude::*;
+
+const BASE: &str = r#"[grid]
+cells = 8
+length = 1.0
+[physics]
+model = "diffusion"
+diffusion = 1.0
+left_density = 400.0
+right_density = 800.0
+[method]
+particle = "lattice-walkers"
+continuum = "stochastic"
+interface = 4
+[time]
+dt_fraction = 0.05
+steps = 4000
+burn_in = 100
+sample_every = 2
+[run]
+seed = 5
+replicas = 3
+[measure]
+lags = [1, 2]
+"#;
+
+/// Values of every kind a user might write where another was expected.
+const VALUES: &[&str] = &[
+    "0",
+    "-1",
+    "1",
+    "3",
+    "20.0",
+    "1e300",
+    "-1e-300",
+    "nan",
+    "inf",
+    "1e9",
+    "18446744073709551616",
+    "\"x\"",
+    "\"trains\"",
+    "\"reflux\"",
+    "\"periodic\"",
+    "true",
+    "[]",
+    "[1, 2, 3, 4]",
+    "[0]",
+    "{}",
+    "\"\"",
+    "2024-01-01",
+];
+
+fn mutate(lines: &[&str], ops: &[(u8, usize, usize)]) -> String {
+    let mut v: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    for &(op, i, j) in ops {
+        if v.is_empty() {
+            break;
+        }
+        let i = i % v.len();
+        match op % 5 {
+            0 => {
+                v.remove(i);
+            }
+            1 => {
+                let l = v[i].clone();
+                v.insert(i, l);
+            }
+            2 => {
+                if let Some((k, _)) = v[i].split_once('=') {
+                    v[i] = format!("{k}= {}", VALUES[j % VALUES.len()]);
+                }
+            }
+            3 => {
+                let l = v[j % v.len()].clone();
+                v[i] = l;
+            }
+            _ => {
+                let mut b = v[i].clone().into_bytes();
+                if !b.is_empty() {
+                    let k = j % b.len();
+                    let pick = b"=[]\"#.x0 \t";
+                    b[k] = pick[j % pick.len()];
+                }
+                v[i] = String::from_utf8_lossy(&b).into_owned();
+            }
+        }
+    }
+    v.join("\n")
+}
+
+fn one_line(e: &str) {
+    assert!(!e.trim().is_empty(), "empty message");
+    assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 100_000, failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn generated_configs_never_panic_and_refuse_in_one_line(
+        ops in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..4)
+    ) {
+        let lines: Vec<&str> = BASE.lines().collect();
+        let text = mutate(&lines, &ops);
+        match config::parse(&text) {
+            Err(e) => one_line(&e.to_string()),
+            Ok(cfg) => match cfg.resolve() {
+                Err(e) => one_line(&e.to_string()),
+                Ok(sys) => {
+                    if let Err(e) = run_plan(&cfg, &sys, &RunOverrides::default()) {
+                        one_line(&e.to_string());
+                    }
+                }
+            },
+        }
+    }
+}
