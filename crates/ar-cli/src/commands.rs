@@ -893,7 +893,8 @@ fn run_files(
             }
         }
     }
-    let summary = run_summary(cfg, sys, opt, res, th, agreement(&drows, vrows.as_deref()));
+    let agreement = agreement(&drows, vrows.as_deref(), res.density.batches().len());
+    let summary = run_summary(cfg, sys, opt, res, th, agreement);
     f.text(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
@@ -919,13 +920,56 @@ pub fn shard(cfg: &Config, opt: &Plan, res: &RunResult) -> Shard {
 
 /// `agreement_with_theory` of a run's summary: the largest |z| of the means and variances
 /// of the density rows (and of the velocity rows of the train model).
-pub fn agreement(drows: &[Row], vrows: Option<&[Row]>) -> serde_json::Value {
-    let mut a =
-        json!({ "density": { "max_abs_z_mean": max_z(drows).0, "max_abs_z_var": max_z(drows).1 } });
+///
+/// With at least 2 batches it also holds them to a threshold: the two-sided Student-t
+/// quantile with `batches - 1` degrees of freedom at the family-wise false-positive rate
+/// [`ar_core::significance::ALPHA`] over all the means and variances compared, and gives a
+/// verdict, `"agrees"` or `"disagrees"` (a disagreement is expected once in a thousand
+/// runs of a correct method).
+pub fn agreement(drows: &[Row], vrows: Option<&[Row]>, batches: usize) -> serde_json::Value {
+    let compared = |rows: &[Row]| 2 * rows.iter().filter(|r| r.theory.is_some()).count();
+    let n = compared(drows) + vrows.map_or(0, compared);
+    let (dm, dv) = max_z(drows);
+    let mut a = json!({ "density": { "max_abs_z_mean": dm, "max_abs_z_var": dv } });
+    let mut worst = dm.max(dv);
     if let Some(v) = vrows {
-        a["velocity"] = json!({ "max_abs_z_mean": max_z(v).0, "max_abs_z_var": max_z(v).1 });
+        let (vm, vv) = max_z(v);
+        a["velocity"] = json!({ "max_abs_z_mean": vm, "max_abs_z_var": vv });
+        worst = worst.max(vm).max(vv);
+    }
+    if batches >= 2 && n > 0 {
+        let alpha = ar_core::significance::ALPHA;
+        let t = ar_core::significance::threshold(alpha, n, batches);
+        a["threshold"] = json!(t);
+        a["false_positive_rate"] = json!(alpha);
+        a["comparisons"] = json!(n);
+        a["verdict"] = json!(if worst <= t { "agrees" } else { "disagrees" });
     }
     a
+}
+
+/// The warnings of a run's health report: what makes its statistics less than they seem.
+pub fn warnings(res: &RunResult) -> Vec<String> {
+    let mut w = Vec::new();
+    if res.negative_events > 0 {
+        w.push(format!(
+            "{} negative-density events: the continuum's face noise was clamped, the theory's linearity does not hold there",
+            res.negative_events
+        ));
+    }
+    if res.invalid_samples > 0 {
+        w.push(format!(
+            "{} velocity samples skipped (an empty train)",
+            res.invalid_samples
+        ));
+    }
+    let batches = res.density.batches().len();
+    if batches < 8 {
+        w.push(format!(
+            "only {batches} batches: the batch-means errors are rough; run more steps"
+        ));
+    }
+    w
 }
 
 /// The `summary.json` of a run, given its [`agreement`] with theory.
@@ -955,6 +999,7 @@ pub fn run_summary(
         "invalid_velocity_samples": res.invalid_samples,
         "theory": theory_json(th.as_ref()),
         "agreement_with_theory": if th.is_ok() { agreement } else { serde_json::Value::Null },
+        "warnings": warnings(res),
     })
 }
 
@@ -1048,4 +1093,40 @@ fn report_run(dir: &Path, res: &RunResult, th: &Result<Moments, TheoryError>) {
         ),
         Err(r) => println!("no exact theory for this config: {r}"),
     }
+    health(dir);
+    for w in warnings(res) {
+        println!("warning: {w}");
+    }
+}
+
+/// One line: the run's agreement with theory from its `summary.json`, with the threshold and
+/// the verdict.
+fn health(dir: &Path) {
+    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return;
+    };
+    let Ok(s) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return;
+    };
+    let a = &s["agreement_with_theory"];
+    let (Some(t), Some(v)) = (a["threshold"].as_f64(), a["verdict"].as_str()) else {
+        return;
+    };
+    let d = &a["density"];
+    let mut line = format!(
+        "agreement with theory: max |z| mean {:.2}, variance {:.2}",
+        d["max_abs_z_mean"].as_f64().unwrap_or(f64::NAN),
+        d["max_abs_z_var"].as_f64().unwrap_or(f64::NAN)
+    );
+    if let Some(vel) = a.get("velocity") {
+        line += &format!(
+            "; velocities {:.2}, {:.2}",
+            vel["max_abs_z_mean"].as_f64().unwrap_or(f64::NAN),
+            vel["max_abs_z_var"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    println!(
+        "{line}; threshold {t:.2} (false-positive rate {} over {} comparisons): {v}",
+        a["false_positive_rate"], a["comparisons"]
+    );
 }

@@ -40,11 +40,64 @@ pub enum Outcome {
     Interrupted,
 }
 
-/// A bar on standard error when it is a terminal, hidden otherwise.
-fn progress_bar(total: u64) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
+/// Progress on standard error: a bar on a terminal; otherwise (a batch job's log) one
+/// line every `ARSIM_PROGRESS_SECONDS` (default 30) seconds with the steps done, the rate
+/// and the time left.
+enum Progress {
+    Bar(ProgressBar),
+    Log {
+        start: std::time::Instant,
+        every: f64,
+        next: std::sync::Mutex<f64>,
+    },
+}
+
+impl Progress {
+    fn new(total: u64) -> Self {
+        if std::io::stderr().is_terminal() {
+            return Progress::Bar(progress_bar(total));
+        }
+        let every = std::env::var("ARSIM_PROGRESS_SECONDS")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .unwrap_or(30.0);
+        Progress::Log {
+            start: std::time::Instant::now(),
+            every,
+            next: std::sync::Mutex::new(every),
+        }
     }
+
+    fn update(&self, done: u64, total: u64) {
+        match self {
+            Progress::Bar(b) => b.set_position(done),
+            Progress::Log { start, every, next } => {
+                let t = start.elapsed().as_secs_f64();
+                let mut n = next.lock().unwrap_or_else(|e| e.into_inner());
+                if t < *n {
+                    return;
+                }
+                *n = t + every;
+                let rate = done as f64 / t.max(1e-9);
+                let left = total.saturating_sub(done) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "progress: {done}/{total} steps ({:.1} %), {rate:.3e} steps/s, about {left:.0} s left",
+                    100.0 * done as f64 / total.max(1) as f64
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Progress::Bar(b) = self {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// A bar on standard error.
+fn progress_bar(total: u64) -> ProgressBar {
     let b = ProgressBar::new(total);
     b.set_style(
         ProgressStyle::with_template(
@@ -68,8 +121,9 @@ pub fn run_with(
     ck: Option<Checkpoints>,
     interrupt: Option<Arc<AtomicBool>>,
 ) -> anyhow::Result<Outcome> {
-    let bar = progress_bar(plan.replica_count() * (plan.burn_in + plan.steps));
-    let mut driver = Driver::new(plan.clone())?.with_progress(|done, _| bar.set_position(done));
+    let bar = Progress::new(plan.replica_count() * (plan.burn_in + plan.steps));
+    let mut driver =
+        Driver::new(plan.clone())?.with_progress(|done, total| bar.update(done, total));
     if let Some(ck) = ck {
         driver = driver.with_checkpoints(ck);
     }
@@ -77,7 +131,7 @@ pub fn run_with(
         driver = driver.with_interrupt(flag);
     }
     let out = driver.run(|seed, replica| build(sys, seed, replica));
-    bar.finish_and_clear();
+    bar.finish();
     Ok(match out? {
         ar_driver::Outcome::Done(f) => Outcome::Done(Box::new(f.result)),
         ar_driver::Outcome::Interrupted => Outcome::Interrupted,

@@ -576,3 +576,47 @@ fn bad_train_configs_are_refused_and_good_ones_write_velocity_files() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["invalid_velocity_samples"], 0);
 }
+
+#[test]
+fn a_batch_log_gets_progress_lines_and_the_summary_a_verdict() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "ok.toml", BASE);
+    let out = tmp.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args([
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--steps",
+            "400000",
+        ])
+        .env("ARSIM_PROGRESS_SECONDS", "0.05")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Standard error is a pipe here, not a terminal: lines, not a bar.
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("progress: ") && l.contains("steps/s")),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let a = &s["agreement_with_theory"];
+    let t = a["threshold"].as_f64().unwrap();
+    assert!(t > 3.0 && t < 6.0, "{a}");
+    let worst = a["density"]["max_abs_z_mean"]
+        .as_f64()
+        .unwrap()
+        .max(a["density"]["max_abs_z_var"].as_f64().unwrap());
+    let want = if worst <= t { "agrees" } else { "disagrees" };
+    assert_eq!(a["verdict"], want);
+    assert!(s["warnings"].is_array());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("agreement with theory") && stdout.contains(want),
+        "{stdout}"
+    );
+}

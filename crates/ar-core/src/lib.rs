@@ -58,6 +58,7 @@ mod lagged;
 mod method;
 pub mod normal;
 pub mod seed;
+pub mod significance;
 mod spectrum;
 pub mod stats;
 pub mod system;

@@ -158,7 +158,7 @@ impl Job {
             &self.opt,
             res,
             &th,
-            commands::agreement(&drows, vrows.as_deref()),
+            commands::agreement(&drows, vrows.as_deref(), res.density.batches().len()),
         );
         let (dlag, vlag) = match &res.lagged {
             Some((d, v)) => (
