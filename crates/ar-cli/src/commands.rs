@@ -292,7 +292,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         } => crate::advise::command(&config, &vary, tolerance, out),
         Command::Check { config } => {
             let (cfg, sys) = load(&config)?;
-            crate::limits::check_run(&sys, &run_plan(&cfg, &sys, &RunOverrides::default())?)?;
+            check_runnable(&cfg, &sys)?;
             print!("{}", check_text(&sys));
             Ok(())
         }
@@ -541,6 +541,16 @@ pub struct RunOverrides {
     pub replicas: Option<Range<u64>>,
     /// `--threads` (0: all cores).
     pub threads: usize,
+}
+
+/// What `arsim check` adds to the config's own validation: the run it describes can be
+/// planned (enough samples, lags within the run) and fits in memory
+/// ([`crate::limits::check_run`]).
+///
+/// # Errors
+/// As [`run_plan`].
+pub fn check_runnable(cfg: &Config, sys: &System) -> Result<(), ConfigError> {
+    run_plan(cfg, sys, &RunOverrides::default()).map(|_| ())
 }
 
 /// The plan of a run of `cfg` (resolved into `sys`) with the command line's overrides.

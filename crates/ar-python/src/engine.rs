@@ -80,7 +80,8 @@ pub struct Check {
 /// # Errors
 /// As [`load`].
 pub fn check(src: &Source) -> Result<Check, ConfigError> {
-    let (_, sys) = load(src)?;
+    let (cfg, sys) = load(src)?;
+    commands::check_runnable(&cfg, &sys)?;
     let r = &sys.layout().particle_cells;
     Ok(Check {
         text: commands::check_text(&sys),
@@ -382,8 +383,8 @@ replicas = 3
         let bad = BASE.replace("cells = 6", "cells = 6\ncelss = 2");
         let e = load(&Source::Json(json_of(&bad))).unwrap_err();
         let f = config::parse(&bad).unwrap_err();
-        assert!(e.0.contains("celss") && e.0.contains("[grid]"), "{e}");
-        assert_eq!(e.0.split(" (in").next(), f.0.split(" (in").next());
+        assert!(e.0.contains("grid.celss"), "{e}");
+        assert_eq!(e.0.split(" (line").next(), f.0.split(" (line").next());
         assert!(load(&Source::Json("[1]".into())).is_err());
     }
 

@@ -117,7 +117,7 @@ def test_a_config_without_theory(cli, tmp_path):
 
     path = REPO / "configs" / "figures" / "fig3-gaussian-deterministic.toml"
     p = cli("theory", path, "--out", tmp_path / "theory", check=False)
-    assert p.returncode == 1
+    assert p.returncode == 2
     message = p.stderr.strip().removeprefix("arsim: error: ")
     assert message.startswith("no exact theory for this config:")
     try:

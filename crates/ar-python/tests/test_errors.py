@@ -32,8 +32,8 @@ CASES = [
     (lambda c: c["physics"].pop("diffusion"), "physics.diffusion", True),
     (lambda c: c["method"].update(particle="latice-walkers"), "latice-walkers", True),
     (lambda c: c["method"].update(interface=40), "method.interface", True),
-    # A run's own check: `arsim check` accepts the config.
-    (lambda c: c["time"].update(sample_every=20000), "fewer than 2 samples", False),
+    # A run's own check, which `arsim check` applies too.
+    (lambda c: c["time"].update(sample_every=20000), "fewer than 2 samples", True),
 ]
 
 
@@ -52,7 +52,8 @@ def test_config_errors_are_the_cli_s(edit, key, bad_config, diffusion, write_con
     # (generated) TOML text a parse error is.
     with pytest.raises(ValueError) as e:
         arsim.run(diffusion)
-    assert re.sub(r" \(in .*\)$", "", str(e.value)) == re.sub(r" \(in .*\)$", "", msg)
+    where = r" \((in .*|line \d+)\)$"
+    assert re.sub(where, "", str(e.value)) == re.sub(where, "", msg)
 
 
 def test_option_errors_are_the_cli_s(diffusion, write_config, cli):
@@ -80,5 +81,5 @@ def test_python_side_errors(diffusion):
     diffusion["physics"]["left_density"] = float("nan")
     with pytest.raises(ValueError, match=r"physics.left_density = nan must be finite"):
         arsim.check(diffusion)
-    with pytest.raises(ValueError, match="unknown field"):
+    with pytest.raises(ValueError, match="extra is not a known key"):
         arsim.check({"grid": {"cells": 4}, "extra": {}})
