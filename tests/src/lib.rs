@@ -133,6 +133,37 @@ pub fn moment_checks(
     out
 }
 
+/// Checks of every mean of `stats` against `mean` and of every entry of the upper triangle
+/// of the equal-time covariance (diagonal included: `M (M + 1) / 2` entries, the pairs
+/// across an interface among them) against `cov` (row-major), each with its own
+/// batch-means error: `M + M (M + 1) / 2` comparisons.
+pub fn covariance_checks(stats: &CovarianceStats, mean: &[f64], cov: &[f64]) -> Vec<Check> {
+    let m = stats.dim();
+    assert_eq!(mean.len(), m, "one mean per cell");
+    assert_eq!(cov.len(), m * m, "an M x M covariance");
+    let t = stats.total();
+    let mut out = Vec::with_capacity(m + m * (m + 1) / 2);
+    for i in 0..m {
+        out.push(Check {
+            label: format!("mean[{}]", i + 1),
+            value: t.mean()[i],
+            err: stats.batch_error(|b| b.mean()[i]),
+            theory: mean[i],
+        });
+    }
+    for i in 0..m {
+        for j in i..m {
+            out.push(Check {
+                label: format!("cov[{},{}]", i + 1, j + 1),
+                value: t.cov(i, j),
+                err: stats.batch_error(|b| b.cov(i, j)),
+                theory: cov[i * m + j],
+            });
+        }
+    }
+    out
+}
+
 /// Print every check and return the largest |z| together with the threshold for them.
 pub fn report(name: &str, checks: &[Check], batches: usize) -> (f64, f64) {
     let thr = threshold(ALPHA, checks.len(), batches);

@@ -3,9 +3,12 @@
 //! `K = 4` with a Crank–Nicolson continuum, a particle block in the middle; and the
 //! Gaussian-walker hybrid against its half-stochastic stand-in.
 //!
-//! Thresholds: family-wise false-positive rate `ALPHA = 1e-3` per case, Bonferroni over the
-//! means and variances of all cells, Student-t with the batch count's degrees of freedom,
-//! batch-means errors.
+//! Every exact case compares the 20 cell means and *every* entry of the equal-time
+//! covariance (the 210 entries of its upper triangle, diagonal included: the pairs across
+//! an interface, across the particle block and between the two continuum pieces among
+//! them), each with its own batch-means error: 230 comparisons. Thresholds: family-wise
+//! false-positive rate `ALPHA = 1e-3` per case, Bonferroni over the 230 comparisons,
+//! Student-t with 31 degrees of freedom (32 batches): |z| <= 5.56.
 
 use ar_core::system::{ContinuumKind as C, Coupling, DiffusionSystem, ParticleKind as P, Scheme};
 use ar_validation::*;
@@ -22,7 +25,9 @@ struct Case {
     continuum: C,
     scheme: Scheme,
     gradient: bool,
-    reflux: usize, // 0: particles-first; K: reflux with K substeps
+    coupling: Coupling,
+    /// Particle steps per continuum step (`1` for particles-first).
+    k: usize,
     block: std::ops::Range<usize>,
 }
 
@@ -32,10 +37,8 @@ fn system(c: &Case) -> DiffusionSystem {
         s.left_density = 500.0;
         s.right_density = 1500.0;
     }
-    if c.reflux > 0 {
-        s.layout.coupling = Coupling::Reflux;
-        s.layout.substeps = c.reflux;
-    }
+    s.layout.coupling = c.coupling;
+    s.layout.substeps = c.k;
     s
 }
 
@@ -45,7 +48,8 @@ fn check(c: Case, seed: u64, steps: u64) {
     let seed = ar_validation::seed(seed);
     let every = (4 / sys.layout.substeps as u64).max(1);
     let stats = measure(&sys, seed, 20_000, steps, every, BATCHES);
-    let checks = moment_checks(&stats, &th.mean, &th.cov, false);
+    let checks = covariance_checks(&stats, &th.mean, &th.cov);
+    assert_eq!(checks.len(), 230);
     assert_agrees(c.name, &checks, stats.batches().len());
 }
 
@@ -57,7 +61,8 @@ fn stochastic_hybrid_equilibrium_explicit() {
             continuum: C::Stochastic,
             scheme: Scheme::Explicit,
             gradient: false,
-            reflux: 0,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
             block: 0..10,
         },
         101,
@@ -72,7 +77,8 @@ fn deterministic_hybrid_equilibrium_explicit() {
         continuum: C::Deterministic,
         scheme: Scheme::Explicit,
         gradient: false,
-        reflux: 0,
+        coupling: Coupling::ParticlesFirst,
+        k: 1,
         block: 0..10,
     };
     // The theory shows the deficit on both sides of the interface.
@@ -101,7 +107,8 @@ fn stochastic_hybrid_gradient_explicit() {
             continuum: C::Stochastic,
             scheme: Scheme::Explicit,
             gradient: true,
-            reflux: 0,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
             block: 0..10,
         },
         103,
@@ -117,7 +124,8 @@ fn deterministic_hybrid_gradient_explicit() {
             continuum: C::Deterministic,
             scheme: Scheme::Explicit,
             gradient: true,
-            reflux: 0,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
             block: 0..10,
         },
         104,
@@ -133,7 +141,8 @@ fn reflux_k1_crank_nicolson_stochastic() {
             continuum: C::Stochastic,
             scheme: Scheme::CrankNicolson,
             gradient: true,
-            reflux: 1,
+            coupling: Coupling::Reflux,
+            k: 1,
             block: 0..10,
         },
         105,
@@ -149,7 +158,8 @@ fn reflux_k4_crank_nicolson_stochastic() {
             continuum: C::Stochastic,
             scheme: Scheme::CrankNicolson,
             gradient: false,
-            reflux: 4,
+            coupling: Coupling::Reflux,
+            k: 4,
             block: 0..10,
         },
         106,
@@ -165,10 +175,80 @@ fn reflux_k4_crank_nicolson_deterministic_gradient() {
             continuum: C::Deterministic,
             scheme: Scheme::CrankNicolson,
             gradient: true,
-            reflux: 4,
+            coupling: Coupling::Reflux,
+            k: 4,
             block: 0..10,
         },
         107,
+        800_000,
+    );
+}
+
+#[test]
+fn stochastic_hybrid_equilibrium_crank_nicolson() {
+    check(
+        Case {
+            name: "stochastic hybrid, CN, equilibrium",
+            continuum: C::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            gradient: false,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
+            block: 0..10,
+        },
+        110,
+        3_000_000,
+    );
+}
+
+#[test]
+fn reflux_k2_explicit_stochastic_gradient() {
+    // lambda_c = 2 * 0.025 = 0.05: the explicit continuum is stable.
+    check(
+        Case {
+            name: "reflux K = 2, explicit stochastic, gradient",
+            continuum: C::Stochastic,
+            scheme: Scheme::Explicit,
+            gradient: true,
+            coupling: Coupling::Reflux,
+            k: 2,
+            block: 0..10,
+        },
+        111,
+        1_500_000,
+    );
+}
+
+#[test]
+fn implicit_reflux_k4_crank_nicolson_stochastic_gradient() {
+    check(
+        Case {
+            name: "implicit-reflux K = 4, CN stochastic, gradient",
+            continuum: C::Stochastic,
+            scheme: Scheme::CrankNicolson,
+            gradient: true,
+            coupling: Coupling::ImplicitReflux,
+            k: 4,
+            block: 0..10,
+        },
+        112,
+        800_000,
+    );
+}
+
+#[test]
+fn implicit_reflux_k4_explicit_deterministic_middle_block() {
+    check(
+        Case {
+            name: "implicit-reflux K = 4, explicit deterministic, particles in cells 7..14",
+            continuum: C::Deterministic,
+            scheme: Scheme::Explicit,
+            gradient: false,
+            coupling: Coupling::ImplicitReflux,
+            k: 4,
+            block: 6..14,
+        },
+        113,
         800_000,
     );
 }
@@ -181,7 +261,8 @@ fn particle_block_in_the_middle() {
             continuum: C::Stochastic,
             scheme: Scheme::CrankNicolson,
             gradient: true,
-            reflux: 0,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
             block: 6..14,
         },
         108,
@@ -193,7 +274,8 @@ fn particle_block_in_the_middle() {
             continuum: C::Deterministic,
             scheme: Scheme::Explicit,
             gradient: false,
-            reflux: 0,
+            coupling: Coupling::ParticlesFirst,
+            k: 1,
             block: 6..14,
         },
         109,

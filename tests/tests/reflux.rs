@@ -2,11 +2,11 @@
 //! (release mode; docs/refluxing.md).
 //!
 //! Lattice walkers in cells 1..10, a stochastic continuum in 11..20 (20 cells on [0, 1],
-//! `D = 1`), unless stated. Every case compares each cell's mean and variance and each
-//! nearest-neighbour covariance with `ar_theory::diffusion::diffusion`, at the family-wise
-//! false-positive rate `ALPHA = 1e-3` per case: Bonferroni over the 59 comparisons,
-//! Student-t with 31 degrees of freedom (32 batches, each at least ~25 relaxation times of
-//! the slowest mode), batch-means errors.
+//! `D = 1`), unless stated. Every case compares each cell's mean and every entry of the
+//! equal-time covariance (upper triangle, diagonal included) with
+//! `ar_theory::diffusion::diffusion`, at the family-wise false-positive rate `ALPHA = 1e-3`
+//! per case: Bonferroni over the 230 comparisons, Student-t with 31 degrees of freedom (32
+//! batches, each at least ~25 relaxation times of the slowest mode), batch-means errors.
 //!
 //! The flatness tests hold the *measured* variance of every cell to within 1 % of the
 //! Poisson value `rho/dx` at `K = 8` and `K = 16` (lambda_p = 0.025, the article's step):
@@ -117,7 +117,7 @@ fn run(c: &Case, seed: u64, steps: u64) -> Run {
 
 fn check(c: Case, seed: u64, steps: u64) {
     let r = run(&c, seed, steps);
-    let checks = moment_checks(&r.stats, &r.theory.mean, &r.theory.cov, true);
+    let checks = covariance_checks(&r.stats, &r.theory.mean, &r.theory.cov);
     assert_agrees(c.name, &checks, r.stats.batches().len());
 }
 
