@@ -143,12 +143,12 @@ pub fn covariance_checks(stats: &CovarianceStats, mean: &[f64], cov: &[f64]) -> 
     assert_eq!(cov.len(), m * m, "an M x M covariance");
     let t = stats.total();
     let mut out = Vec::with_capacity(m + m * (m + 1) / 2);
-    for i in 0..m {
+    for (i, &theory) in mean.iter().enumerate() {
         out.push(Check {
             label: format!("mean[{}]", i + 1),
             value: t.mean()[i],
             err: stats.batch_error(|b| b.mean()[i]),
-            theory: mean[i],
+            theory,
         });
     }
     for i in 0..m {

@@ -9,7 +9,8 @@
 //! the mass noise, delta method for `v = p/n`), with `O(1/nbar)` corrections: at
 //! `nbar = 200` the second-order delta-method excess of `<dv^2>` (~`3/nbar`, ~1 %) was
 //! resolved at 5 sigma with 10^6 samples, so `nbar >= 1000` here (~0.2 %, below the ~0.3 %
-//! errors of 5e5 samples). Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries
+//! errors of 5e5 samples). The cross block `<dn_i dv_j>` is compared too (all `M^2`
+//! entries, delta method on the theory's `(n, p)` covariance). Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries
 //! (see `common/mod.rs`). Seed from `TRAIN_SEED` (default 1).
 
 mod common;
@@ -45,6 +46,7 @@ fn stochastic_continuum_matches_its_discrete_theory() {
     check_means(&m, &t, "stochastic continuum");
     check_cov(&m, &t, false, "stochastic continuum");
     check_cov(&m, &t, true, "stochastic continuum");
+    check_cross(&m, &t, "stochastic continuum");
     // The discrete-time effect is resolved: the continuous-time theory is off by many sigma
     // on the passenger variances (explicit Euler's `(I + lambda/2 Lap)^{-1}` excess).
     let c = linear_noise(&sys).unwrap();
@@ -75,6 +77,7 @@ fn half_stochastic_continuum_matches_its_discrete_theory() {
     check_means(&m, &t, "half-stochastic continuum");
     check_cov(&m, &t, false, "half-stochastic continuum");
     check_cov(&m, &t, true, "half-stochastic continuum");
+    check_cross(&m, &t, "half-stochastic continuum");
 }
 
 #[test]

@@ -31,7 +31,8 @@
 //! side) is resolved at ~6 sigma.
 //!
 //! Thresholds: every entry (means of `n` and `v`, upper triangles of `<dn dn>` and
-//! `<dv dv>`: 130 entries) is `(measured - theory) / err`, `err` a batch-means error from 50
+//! `<dv dv>`, and the whole cross block `<dn_i dv_j>` from the theory's `(n, p)` covariance
+//! by the delta method: 230 entries) is `(measured - theory) / err`, `err` a batch-means error from 50
 //! batches (a Student t with 49 degrees of freedom); the threshold is the Bonferroni bound
 //! for a family-wise false-positive rate of `ALPHA = 1e-3` per test. Seed from
 //! `TRAIN_SEED` (default 1).
@@ -73,12 +74,13 @@ fn base() -> TrainSystem {
     system(M, (1000.0, -1.0), (3000.0, 1.0), DT)
 }
 
-/// All 130 comparisons against `t` (mean velocities to second order), without asserting.
+/// All 230 comparisons against `t` (mean velocities to second order), without asserting.
 fn compare(m: &Measured, t: &TrainMoments) -> Worst {
     let mut w = Worst::default();
     w.means2(m, t);
     w.cov(m, t, false);
     w.cov(m, t, true);
+    w.cross(m, t);
     w
 }
 

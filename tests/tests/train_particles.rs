@@ -5,6 +5,11 @@
 //! (the momentum noise and `v = p/n` are nonlinear). With `nbar >= 200` these are a fraction
 //! of a percent of `<dv dv>`, below the ~1 % batch-means errors reached here; passenger
 //! statistics are exact (independent walkers with Poisson platforms: product Poisson).
+//! The cross block `<dn_i dv_j>` (all `M^2` entries, from the theory's `(n, p)` covariance
+//! by the delta method) is zero in the linear-noise theory of pure particles; its
+//! `O(1/nbar)` corrections (third cumulants over `nbar^2`) are not
+//! resolved at `nbar >= 200`: the measured block is consistent with zero, worst 2.1–3.2
+//! sigma over 100 entries for seeds 1–3.
 //!
 //! Thresholds: 5 sigma with batch-means errors, Bonferroni over the entries (see
 //! `common/mod.rs`). Seed from `TRAIN_SEED` (default 1); seeds 1..=4 were run once
@@ -44,6 +49,7 @@ fn velocity_gradient_gives_the_tent() {
     check_means(&m, &t, "velocity gradient");
     check_cov(&m, &t, false, "velocity gradient");
     check_cov(&m, &t, true, "velocity gradient");
+    check_cross(&m, &t, "velocity gradient");
     // Against the closed form directly, and the long range: the far corner is resolved.
     let mut w = Worst::default();
     for i in 0..M {
@@ -104,6 +110,7 @@ fn both_gradients_give_asymmetric_correlations() {
     check_means(&m, &t, "both gradients");
     check_cov(&m, &t, false, "both gradients");
     check_cov(&m, &t, true, "both gradients");
+    check_cross(&m, &t, "both gradients");
     // Asymmetry: the variance near the dilute (left) end exceeds its mirror image; the
     // measured difference agrees with the theory's and is resolved.
     let (a, b) = (M + 1, 2 * M - 2);

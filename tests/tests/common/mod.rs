@@ -317,6 +317,17 @@ impl Worst {
         }
     }
 
+    /// Record, without asserting, every entry of the cross block `<dn_i dv_j>` against
+    /// [`cross_theory`].
+    pub fn cross(&mut self, m: &Measured, t: &TrainMoments) {
+        let c = cross_theory(t);
+        for i in 0..m.m {
+            for j in 0..m.m {
+                self.add(format!("cov_nv({i},{j})"), m.cov(i, m.m + j), c[(i, j)]);
+            }
+        }
+    }
+
     /// Record, without asserting, the comparisons [`check_cov`] makes.
     pub fn cov(&mut self, m: &Measured, t: &TrainMoments, velocity: bool) {
         let off = if velocity { m.m } else { 0 };
@@ -332,6 +343,25 @@ impl Worst {
             }
         }
     }
+}
+
+/// The theory's `<dn_i dv_j>` (`M x M`, row `i` passengers, column `j` velocities) from its
+/// state covariance by the delta method, `dv_j = (dp_j - vbar_j dn_j) / nbar_j`:
+/// `<dn_i dv_j> = (<dn_i dp_j> - vbar_j <dn_i dn_j>) / nbar_j`.
+pub fn cross_theory(t: &TrainMoments) -> faer::Mat<f64> {
+    let m = t.mean_n.len();
+    let c = &t.cov_state;
+    assert_eq!(c.nrows(), 2 * m, "state covariance of (n, p)");
+    faer::Mat::from_fn(m, m, |i, j| {
+        (c[(i, m + j)] - t.mean_v[j] * c[(i, j)]) / t.mean_n[j]
+    })
+}
+
+/// Compare every entry of the cross block `<dn_i dv_j>` (`M^2` entries) with the theory.
+pub fn check_cross(m: &Measured, t: &TrainMoments, what: &str) {
+    let mut w = Worst::default();
+    w.cross(m, t);
+    w.check(&format!("{what} <dn dv>"));
 }
 
 /// Compare means of n and v with the theory.
