@@ -127,14 +127,34 @@ fn walkers(kind: P, left: f64, right: f64, seed: u64, steps: u64) {
     let th = ar_theory::diffusion::diffusion(&sys).expect("theory");
     let stats = run(&sys, seed, steps, 4);
     let m = sys.grid.cells;
-    // Product-Poisson: variance equals the local mean / dx, no cross-covariance.
-    for i in 0..m {
-        assert!((th.cov[i * m + i] - th.mean[i] / sys.grid.dx()).abs() < 1e-6 * th.cov[i * m + i]);
+    let dx = sys.grid.dx();
+    if kind == P::LatticeWalkers {
+        // The Lyapunov solve of the walkers' step against the closed form: product-Poisson,
+        // variance = local mean / dx. (The Gaussian walkers' theory is product-Poisson by
+        // construction, so there is nothing to check on that side.)
+        for i in 0..m {
+            assert!((th.cov[i * m + i] - th.mean[i] / dx).abs() < 1e-6 * th.cov[i * m + i]);
+        }
     }
+    let name = format!("{kind:?}, rho = {left} .. {right}");
     let checks = moment_checks(&stats, &th.mean, &th.cov, true);
+    assert_agrees(&name, &checks, stats.batches().len());
+    // Poisson statistics measured without the theory: each cell's Fano factor
+    // var_i dx / mean_i, from the same batches, is 1.
+    let fano: Vec<Check> = (0..m)
+        .map(|i| {
+            let f = |b: &ar_core::stats::Moments| b.cov(i, i) * dx / b.mean()[i];
+            Check {
+                label: format!("Fano[{}]", i + 1),
+                value: f(&stats.total()),
+                err: stats.batch_error(f),
+                theory: 1.0,
+            }
+        })
+        .collect();
     assert_agrees(
-        &format!("{kind:?}, rho = {left} .. {right}"),
-        &checks,
+        &format!("{name}: Fano factors"),
+        &fano,
         stats.batches().len(),
     );
 }

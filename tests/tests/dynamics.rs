@@ -47,10 +47,27 @@ fn check(name: &str, sys: DiffusionSystem, seed: u64, steps: u64) {
     }
     let batches = l.stats(0).batches().len();
     assert_agrees(name, &checks, batches);
-    // The correlations decay: lag 100 retains a visible but smaller diagonal than lag 1.
-    let a1 = th.lag(1).unwrap();
-    let a100 = th.lag(100).unwrap();
-    assert!(a100[5 * m + 5] < a1[5 * m + 5]);
+    // The measured correlations decay, resolved: the summed diagonal at lag 100 is below
+    // the one at lag 1 by more than the threshold times the error of the difference (each
+    // batch's difference, so the correlation of the two lags is in the error).
+    let (s1, s100) = (l.stats(0), l.stats(2));
+    let diag = |b: &ar_core::stats::Moments| (0..m).map(|i| b.cov(i, m + i)).sum::<f64>();
+    let d = diag(&s1.total()) - diag(&s100.total());
+    let per_batch: Vec<f64> = s1
+        .batches()
+        .iter()
+        .zip(s100.batches())
+        .map(|(a, b)| diag(a) - diag(b))
+        .collect();
+    let nb = per_batch.len() as f64;
+    let mean = per_batch.iter().sum::<f64>() / nb;
+    let err = (per_batch.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nb - 1.0) / nb).sqrt();
+    let thr = threshold(ALPHA, 1, batches);
+    eprintln!("{name}: sum_i [C_ii(1) - C_ii(100)] = {d:.1} +- {err:.1}");
+    assert!(
+        d > thr * err,
+        "{name}: decay from lag 1 to 100 not resolved: {d} +- {err}"
+    );
 }
 
 #[test]

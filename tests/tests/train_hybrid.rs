@@ -41,9 +41,7 @@ mod common;
 
 use ar_core::system::{ContinuumKind, Coupling, TrainSystem};
 use ar_coupling::Simulation;
-use ar_theory::train::{
-    discrete_hybrid, half_noise, linear_noise, theory, TrainMoments, TrainTheoryKind,
-};
+use ar_theory::train::{half_noise, linear_noise, theory, TrainMoments, TrainTheoryKind};
 use common::*;
 
 fn seed() -> u64 {
@@ -239,7 +237,24 @@ fn deterministic_hybrid_matches_its_exact_theory() {
             full.cov_v[(i, i)]
         );
     }
-    // The exact theory is what `discrete_hybrid` computes.
-    let same = discrete_hybrid(&sys).unwrap();
-    assert!((theory_amplitude(&same) - a_t).abs() < 1e-12 * a_t.abs());
+    // The measured amplitude (the article's "roughly one half") against the exact theory,
+    // with its own batch-means error (the half-noise stand-in is printed; its amplitude is
+    // within 0.2 % of the exact one, not resolved).
+    let amp = |b: &ar_core::stats::Moments| {
+        (0..M)
+            .flat_map(|i| (0..M).map(move |j| (i, j)))
+            .map(|(i, j)| b.cov(M + i, M + j))
+            .sum::<f64>()
+    };
+    let err = m.stats.batch_error(amp);
+    let z1 = bonferroni_threshold(ALPHA, 1, (BATCHES - 1) as f64);
+    println!(
+        "amplitude: measured {a_m:.4e} +- {err:.2e}, exact {a_t:.4e} (z = {:.2}), half-noise {a_half:.4e} (z = {:.2})",
+        (a_m - a_t) / err,
+        (a_m - a_half) / err
+    );
+    assert!(
+        (a_m - a_t).abs() <= z1 * err,
+        "amplitude {a_m} +- {err} vs exact {a_t}"
+    );
 }

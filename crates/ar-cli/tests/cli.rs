@@ -271,25 +271,81 @@ fn kill_after_checkpoints(cfg: &Path, out: &Path, replicas: u64) {
     let _ = child.wait();
 }
 
+/// Copy the files of folder `from` (one level of subfolders) into `to`.
+fn copy_run(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_run(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap();
+        }
+    }
+}
+
+/// A run killed (SIGKILL) after every replica saved resumes to the files of an
+/// uninterrupted run. The test proves that a resume happened: the killed run wrote no
+/// results, every replica saved, and at least one was stopped part-way (replicas that run
+/// first finish and keep their final state); and a copy of the killed folder in which that
+/// replica's state claims to be 1000 steps earlier than it is resumes to *different* files,
+/// so `--resume` continued the saved states rather than starting again.
 #[test]
 fn resume_after_a_kill_gives_identical_files() {
     let tmp = tempfile::tempdir().unwrap();
     let long = BASE.replace("steps = 4000", "steps = 1500000");
     let cfg = write_config(tmp.path(), "long.toml", &long);
-    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let (a, b, c) = (
+        tmp.path().join("a"),
+        tmp.path().join("b"),
+        tmp.path().join("c"),
+    );
     run_ok(&["run", cfg.to_str().unwrap(), "--out", a.to_str().unwrap()]);
-    // Every replica saved at least once (if the run finishes first, the comparison below
-    // still holds).
     kill_after_checkpoints(&cfg, &b, 3);
     let ck = b.join("checkpoint");
-    if !b.join("density.csv").exists() {
-        assert!(ck.join("meta.json").exists());
-        run_ok(&["run", "--resume", b.to_str().unwrap(), "--threads", "1"]);
-    }
+    assert!(
+        !b.join("density.csv").exists(),
+        "the run finished before the kill: nothing to resume"
+    );
+    assert!(ck.join("meta.json").exists());
+    let total = 100 + 1_500_000u64;
+    let state = |dir: &Path, r: u64| -> serde_json::Value {
+        let p = dir.join("checkpoint").join(format!("replica-{r}.json"));
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    // Replicas that finished before the kill keep their final state; at least one was
+    // stopped part-way.
+    let steps: Vec<u64> = (0..3)
+        .map(|r| state(&b, r)["step"].as_u64().expect("a saved step"))
+        .collect();
+    assert!(
+        steps.iter().all(|&s| (50_000..=total).contains(&s)),
+        "saved steps {steps:?} of {total}"
+    );
+    let partial = (0..3)
+        .find(|&r| steps[r as usize] < total)
+        .unwrap_or_else(|| panic!("every replica finished before the kill: {steps:?}"));
+    // The probe: the same saved state of a part-way replica, labelled 1000 steps earlier.
+    copy_run(&b, &c);
+    let mut st = state(&c, partial);
+    st["step"] = serde_json::Value::from(steps[partial as usize] - 1000);
+    std::fs::write(
+        c.join("checkpoint").join(format!("replica-{partial}.json")),
+        serde_json::to_string(&st).unwrap(),
+    )
+    .unwrap();
+    run_ok(&["run", "--resume", b.to_str().unwrap(), "--threads", "1"]);
     same_results(&a, &b);
     assert!(
         !ck.exists(),
         "checkpoint folder removed after a finished run"
+    );
+    run_ok(&["run", "--resume", c.to_str().unwrap(), "--threads", "1"]);
+    assert_ne!(
+        std::fs::read(a.join("density.csv")).unwrap(),
+        std::fs::read(c.join("density.csv")).unwrap(),
+        "a resume that ignored the saved states would give the uninterrupted files"
     );
 }
 

@@ -243,35 +243,71 @@ fn run_and_theory_write_structure_factors() {
     structure_factor_rows(&tout, "k,S,S_err,theory_S", 6);
 }
 
+/// The two-time theory the CLI writes for a train hybrid is `A^k C` of the exact hybrid
+/// step: recomputed here by `k` plain products of the step map with the state covariance
+/// (not the lag module's powering) and the dense delta method `J X J^T` (not the sparse
+/// one), in the order asked, lag 0 included.
 #[test]
 fn train_hybrid_two_time_theory_is_a_k_c() {
     let cfg = ar_cli::config::parse(TINY_TRAIN).unwrap();
     let sys = cfg.resolve().unwrap();
-    let th = ar_cli::theory::exact(&sys, &[10, 0, 1]).expect("theory");
+    let asked = [10usize, 0, 1, 37];
+    let th = ar_cli::theory::exact(&sys, &asked).expect("theory");
+    let ar_core::system::System::Train(train) = &sys else {
+        panic!("a train config")
+    };
+    let t = ar_theory::train::theory(train).unwrap();
+    let step = t.step.as_ref().expect("a discrete hybrid has a step map");
     let m = sys.cells();
-    assert_eq!(th.lags.len(), 3, "a discrete hybrid has a step map");
+    let n = 2 * m;
     assert_eq!(
         th.lags.iter().map(|l| l.k).collect::<Vec<_>>(),
-        [10, 0, 1],
+        asked,
         "in the order asked"
     );
-    // Lag 0 is the static covariance, velocities included (the same delta method).
-    let d0 = &th.lags[1].density;
-    let v0 = th.lags[1].velocity.as_ref().expect("velocities");
-    let vc = &th.velocity.as_ref().unwrap().cov;
-    for q in 0..m * m {
-        assert!((d0[q] - th.cov[q]).abs() <= 1e-9 * th.cov[q].abs().max(1.0));
-        assert!((v0[q] - vc[q]).abs() <= 1e-9 * vc[q].abs().max(1e-12) + 1e-15);
+    let jac = faer::Mat::from_fn(m, n, |i, j| {
+        if j == i {
+            -t.mean_v[i] / t.mean_n[i]
+        } else if j == m + i {
+            1.0 / t.mean_n[i]
+        } else {
+            0.0
+        }
+    });
+    for lag in &th.lags {
+        let mut x = t.cov_state.clone();
+        for _ in 0..lag.k {
+            x = &step.a * &x;
+        }
+        let v = &jac * &x * jac.transpose();
+        let scale_d = (0..m).map(|i| x[(i, i)].abs()).fold(0.0, f64::max);
+        let scale_v = (0..m).map(|i| v[(i, i)].abs()).fold(0.0, f64::max);
+        let got_v = lag.velocity.as_ref().expect("velocities");
+        for i in 0..m {
+            for j in 0..m {
+                let (d, w) = (lag.density[i * m + j], got_v[i * m + j]);
+                assert!(
+                    (d - x[(i, j)]).abs() <= 1e-10 * scale_d,
+                    "lag {} density ({i},{j}): {d} vs {}",
+                    lag.k,
+                    x[(i, j)]
+                );
+                assert!(
+                    (w - v[(i, j)]).abs() <= 1e-10 * scale_v,
+                    "lag {} velocity ({i},{j}): {w} vs {}",
+                    lag.k,
+                    v[(i, j)]
+                );
+            }
+        }
     }
-    // Correlations decay with the lag and stay finite.
-    let diag = |c: &[f64]| (0..m).map(|i| c[i * m + i]).sum::<f64>();
-    let (d1, d10) = (&th.lags[2].density, &th.lags[0].density);
-    assert!(d1.iter().chain(d10).all(|v| v.is_finite()));
-    assert!(diag(d10).abs() < diag(d1) && diag(d1) < diag(d0));
-    let v1 = th.lags[2].velocity.as_ref().unwrap();
-    let v10 = th.lags[0].velocity.as_ref().unwrap();
-    assert!(diag(v10).abs() < diag(v0));
-    assert!(v1.iter().all(|v| v.is_finite()));
+    // Lag 0 is the static covariance the theory writes.
+    let lag0_v = th.lags[1].velocity.as_ref().unwrap();
+    let static_v = &th.velocity.as_ref().unwrap().cov;
+    for (q, (&d, &c)) in th.lags[1].density.iter().zip(&th.cov).enumerate() {
+        assert!((d - c).abs() <= 1e-9 * c.abs().max(1.0));
+        assert!((lag0_v[q] - static_v[q]).abs() <= 1e-9 * static_v[q].abs().max(1e-12) + 1e-15);
+    }
 }
 
 #[test]
