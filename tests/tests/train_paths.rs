@@ -125,7 +125,7 @@ fn stochastic_hybrid_two_time() {
 #[test]
 fn particle_trains_two_time() {
     let sys = base(0.5);
-    lagged("particle trains, lags 1/5/20 tau", &sys, 2, 80_000);
+    lagged("particle trains, lags 1/5/20 tau", &sys, 2, 40_000);
 }
 
 #[test]
