@@ -122,7 +122,14 @@ proptest! {
             prop_assert!(bal.left_in + bal.left_out + bal.right_in + bal.right_out == 0.0);
             prop_assert!(bal.created + bal.destroyed == 0.0);
         }
-        if sys.reactions.degradation > 0.0 && particle != ParticleKind::None {
+        // Deaths happened where they are all but certain: about 30 walkers per particle cell
+        // die with probability p per step, so no death has probability exp(-expected).
+        let steps = 60.0 * sys.layout.substeps as f64;
+        let expected = sys.layout.particle_cells.len() as f64
+            * 30.0
+            * sys.reactions.death_probability(sys.dt)
+            * steps;
+        if particle != ParticleKind::None && expected > 30.0 {
             prop_assert!(bal.destroyed > 0.0, "{bal:?}");
         }
         prop_assert!(bal.discrepancy().abs() <= 1e-9 * scale, "{bal:?} discrepancy {}", bal.discrepancy());
