@@ -432,16 +432,23 @@ impl GaussianWalkers {
     }
 }
 
-/// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`
-/// (overwriting `z` with the new positions), compacts the stayers to `kept..` and bins them into `bins` (walker `j` into copy
+/// Moves the block walkers `start..start + z.len()` (the end of `block`) by `sigma z`,
+/// compacts the stayers to `kept..` and bins them into `bins` (walker `j` into copy
 /// `j % LANES`, cell `floor(x / dx)` up to row `cells`). Returns the new `kept` and the
 /// left and right leavers. Not inlined: its own register allocation keeps the loop free of
 /// spills.
+///
+/// The new positions are written over the old ones first (a vectorised pass), and the
+/// compaction then reads and writes `block` alone: its stores trail its loads by the
+/// leavers so far, a few slots, so no load waits on a store to an address 4 KiB away (the
+/// normals live on the caller's stack, and a load from there could alias a store into
+/// `block` in its low 12 address bits; at a few hundred walkers that relation is the same
+/// every step).
 #[inline(never)]
 fn move_chunk(
     block: &mut [f64],
     start: usize,
-    z: &mut [f64],
+    z: &[f64],
     (sigma, inv_dx): (f64, f64),
     ends: &Ends,
     bins: &mut [[u64; LANES]],
@@ -449,11 +456,13 @@ fn move_chunk(
 ) -> (usize, u64, u64) {
     let length = ends.length;
     let (mut left_out, mut right_out) = (0, 0);
-    // First the new positions, in place of the normals: a loop over two slices that the
-    // compiler vectorises, and the loop below then reads one slice without bounds checks.
-    let z = &mut z[..block.len() - start];
-    for (v, &x) in z.iter_mut().zip(&block[start..]) {
-        *v = x + sigma * *v;
+    let n = block.len();
+    // Every row `cell_index` gives for `0 <= x < length` is below `bins.len()`: `x * inv_dx`
+    // rounds to at most `fl(length * inv_dx)` (the unchecked increments below rely on it).
+    assert!(bins.len() as f64 > length * inv_dx, "histogram rows");
+    // First the new positions: a loop over two slices that the compiler vectorises.
+    for (x, &v) in block[start..].iter_mut().zip(z) {
+        *x += sigma * v;
     }
     // A macro, not a closure: LLVM would not inline a closure called five times.
     macro_rules! one {
@@ -462,10 +471,15 @@ fn move_chunk(
             // One integer compare for 0 <= x < length: non-negative doubles order as their
             // bits, negative ones (sign bit set) compare above every positive length.
             if x.to_bits() < length.to_bits() {
-                // kept <= j (this walker's index): in bounds, and block[kept] is already read.
-                block[kept] = x;
-                kept += 1;
-                bins[cell_index(x, inv_dx)][$lane] += 1;
+                // SAFETY: `kept <= j < n = block.len()` (one store per walker read, at
+                // most), and `block[kept]` is already read. `cell_index(x) <= cells` for
+                // `0 <= x < length` (see `cell_index`), and `bins` has `cells + 1` rows
+                // (checked once above). Unchecked: two compares and branches per walker.
+                unsafe {
+                    *block.get_unchecked_mut(kept) = x;
+                    kept += 1;
+                    bins.get_unchecked_mut(cell_index(x, inv_dx))[$lane] += 1;
+                }
             } else {
                 // Outside [0, L), or -0.0 (inside, like +0.0): walls and rings keep it.
                 match ends.settle(x) {
@@ -480,16 +494,20 @@ fn move_chunk(
             }
         };
     }
-    // Unrolled by LANES: the copy index is then a constant, an addressing-mode offset.
-    let mut groups = z.chunks_exact(LANES);
-    for group in &mut groups {
-        one!(group[0], 0);
-        one!(group[1], 1);
-        one!(group[2], 2);
-        one!(group[3], 3);
+    // Unrolled by LANES: the copy index is then a constant, an addressing-mode offset. The
+    // group is read before any of it is written (the stores go to `kept <= j`).
+    let mut j = start;
+    while j + LANES <= n {
+        let g: [f64; LANES] = block[j..j + LANES].try_into().expect("LANES values");
+        one!(g[0], 0);
+        one!(g[1], 1);
+        one!(g[2], 2);
+        one!(g[3], 3);
+        j += LANES;
     }
-    for &x in groups.remainder() {
-        one!(x, 0);
+    while j < n {
+        one!(block[j], 0);
+        j += 1;
     }
     (kept, left_out, right_out)
 }
@@ -504,8 +522,10 @@ fn cell_index(x: f64, inv_dx: f64) -> usize {
     // (`WalkerParams::validate` refuses a `dx` whose `lambda = D dt / dx^2` is not finite,
     // so `dx > 1e-162`), and `y < length / dx * (1 + 4 eps) < cells + 1`, far inside `i64`
     // since `cells + 1` histogram rows of 32 bytes are allocated. (A `y` that rounds up to
-    // `cells` lands in the spill row; the bounds check on `bins` stays.) This saves the
-    // saturation checks of `as i64`, six instructions per walker in the hottest loop.
+    // `cells` lands in the spill row. Rounding is monotone, so `y <= fl(length / dx)`, which
+    // `move_chunk` asserts is below the row count before it indexes `bins` unchecked.) This
+    // saves the saturation checks of `as i64`, six instructions per walker in the hottest
+    // loop.
     unsafe { y.to_int_unchecked::<i64>() as usize }
 }
 
