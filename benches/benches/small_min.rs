@@ -1,0 +1,121 @@
+//! Minimum-of-bursts timings of the small hybrid (`configs/perf/small-hybrid.toml`), for a
+//! shared machine: each kernel runs in many short bursts (about a millisecond each, shorter
+//! than a scheduler time slice) and the fastest burst is reported, per step or per sample,
+//! which estimates the cost on an idle core. Prints one line per kernel; run with
+//! `cargo bench -p ar-benches --bench small_min`. The mean-based criterion benches of the
+//! same kernels are in `small.rs`.
+
+use ar_core::stats::CovarianceStats;
+use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+use ar_core::{seed, Fill, Grid, ParticleMethod};
+use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
+use ar_particles::{GaussianWalkers, WalkerParams};
+use std::hint::black_box;
+use std::time::Instant;
+
+const PER_CELL: f64 = 14.0;
+const BURSTS: usize = 3000;
+const BURST: usize = 400;
+
+fn system() -> DiffusionSystem {
+    let grid = Grid::new(100, 1.0).unwrap();
+    let rho = PER_CELL / grid.dx();
+    DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: rho,
+        right_density: rho,
+        dt: 0.025 * grid.dx() * grid.dx(),
+        layout: Layout {
+            particle: ParticleKind::GaussianWalkers,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..22,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
+    }
+}
+
+/// The fastest of `BURSTS` bursts of `BURST` calls of `f`, in ns per call, and the median.
+fn min_of_bursts(mut f: impl FnMut()) -> (f64, f64) {
+    let mut t = Vec::with_capacity(BURSTS);
+    for _ in 0..BURSTS {
+        let s = Instant::now();
+        for _ in 0..BURST {
+            f();
+        }
+        t.push(s.elapsed().as_nanos() as f64 / BURST as f64);
+    }
+    t.sort_by(f64::total_cmp);
+    (t[0], t[BURSTS / 2])
+}
+
+fn report(name: &str, (min, median): (f64, f64)) {
+    println!("{name:<48} min {min:8.1} ns   median {median:8.1} ns");
+}
+
+fn main() {
+    let sys = system();
+    let mut run = DiffusionRun::new(&sys, 1, 0).unwrap();
+    let mut rngs = Streams::new(1, 0);
+    for _ in 0..20_000 {
+        run.step(&mut rngs);
+    }
+    report(
+        "hybrid step (no sample)",
+        min_of_bursts(|| run.step(&mut rngs)),
+    );
+
+    // The default observer of `arsim run`: the density covariance, every step a sample.
+    let m = run.observables();
+    let mut obs = vec![0.0; m];
+    let mut stats = CovarianceStats::new(m, 62_500);
+    report(
+        "observe + covariance push, M = 100 (per sample)",
+        min_of_bursts(|| {
+            run.observe(&mut obs);
+            stats.push(&obs);
+        }),
+    );
+    report(
+        "hybrid step + observe + push (one sample a step)",
+        min_of_bursts(|| {
+            run.step(&mut rngs);
+            run.observe(&mut obs);
+            stats.push(&obs);
+        }),
+    );
+
+    let (cells, dx) = (22, 0.01);
+    let p = WalkerParams {
+        cells,
+        dx,
+        diffusion: 1.0,
+        dt: 0.025 * dx * dx,
+        left_fill: Fill::Poisson,
+        right_fill: Fill::Poisson,
+        ..WalkerParams::default()
+    };
+    let rho = PER_CELL / dx;
+    let mut rng = seed::stream(1, 0, seed::Component::Particles);
+    let mut w = GaussianWalkers::new(p, &vec![rho; cells], Fill::Poisson, &mut rng).unwrap();
+    for _ in 0..20_000 {
+        w.step(rho, rho, &mut rng);
+    }
+    let n = w.total();
+    let (min, med) = min_of_bursts(|| {
+        black_box(w.step(rho, rho, &mut rng));
+    });
+    report(&format!("walker step, {n} walkers (per step)"), (min, med));
+    report(
+        &format!("walker step, {n} walkers (per walker)"),
+        (min / n as f64, med / n as f64),
+    );
+}
