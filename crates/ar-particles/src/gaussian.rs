@@ -440,10 +440,10 @@ impl GaussianWalkers {
 ///
 /// The new positions are written over the old ones first (a vectorised pass), and the
 /// compaction then reads and writes `block` alone: its stores trail its loads by the
-/// leavers so far, a few slots, so no load waits on a store to an address 4 KiB away (the
-/// normals live on the caller's stack, and a load from there could alias a store into
-/// `block` in its low 12 address bits; at a few hundred walkers that relation is the same
-/// every step).
+/// leavers so far, a few slots (a load from the normals, on the caller's stack, could
+/// otherwise share its low 12 address bits with a store into `block`, and at a few hundred
+/// walkers that relation would be the same every step). Stores into `block` and the
+/// histogram are unchecked: 11 instructions per walker in the loop instead of 14.
 #[inline(never)]
 fn move_chunk(
     block: &mut [f64],
