@@ -196,6 +196,9 @@ pub fn assess(sys: &System) -> Result<Assessment, String> {
                 diag(&r.cov_n),
             )
         }
+        System::Exclusion(_) => {
+            return Err("advise does not cover physics.model = \"exclusion\"".into())
+        }
     };
     let rel = |a: f64, b: f64| {
         if b != 0.0 {
@@ -289,6 +292,12 @@ pub fn cost(sys: &System) -> f64 {
             };
             let passengers: f64 = block.clone().map(line).sum();
             (8.2 * passengers * t.dt / t.tau, 9.35, t.dt)
+        }
+        System::Exclusion(e) => {
+            // Attempts per step, about 5 ns each (benches/benches/exclusion.rs).
+            let sites = (block.len() * e.sites_per_cell) as f64;
+            let attempts = (e.right_rate + e.left_rate) * sites * e.dt;
+            (5.0 * attempts, 5.0, e.dt)
         }
     };
     let hybrid = l.particle != ParticleKind::None && l.continuum != ContinuumKind::None;

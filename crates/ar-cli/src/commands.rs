@@ -612,6 +612,16 @@ pub fn check_numbers(sys: &System) -> CheckNumbers {
             expected_walkers: None,
             expected_jumps: Some(t.dt / t.tau * 0.5 * (t.left.passengers + t.right.passengers)),
         },
+        System::Exclusion(e) => CheckNumbers {
+            dx: e.dx(),
+            dt: e.dt,
+            continuum_dt: e.dt,
+            dt_max: e.dt_max(),
+            lambda: e.lambda(),
+            continuum_lambda: Some(e.lambda()),
+            expected_walkers: Some([e.left_density * e.dx(), e.right_density * e.dx()]),
+            expected_jumps: None,
+        },
     }
 }
 
@@ -669,6 +679,7 @@ pub fn check_text(sys: &System) -> String {
                 n.expected_jumps.unwrap_or(f64::NAN)
             );
         }
+        System::Exclusion(e) => s += &crate::exclusion::check_lines(e),
     }
     s += &format!(
         "methods    particle {:?}, continuum {:?}, scheme {:?}\n",

@@ -23,7 +23,7 @@ impl From<SystemError> for ConfigError {
 impl TimeConfig {
     /// A system error in the words of this `[time]` section: an error about the time step
     /// names `time.dt_fraction` (with its value) when that is what the config gave.
-    fn explain(&self, e: SystemError, dt_max: f64) -> ConfigError {
+    pub(crate) fn explain(&self, e: SystemError, dt_max: f64) -> ConfigError {
         let Some(f) = self.dt_fraction else {
             return e.into();
         };
@@ -93,6 +93,8 @@ pub enum Model {
     Diffusion,
     /// The generalized train model.
     Train,
+    /// The exclusion process (ASEP on sites) and its fluctuating PDE.
+    Exclusion,
 }
 
 /// `[physics]`
@@ -133,6 +135,15 @@ pub struct PhysicsConfig {
     /// `k2`: the death rate of each particle (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub degradation_rate: Option<f64>,
+    /// Exclusion: right hop rate `p` (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right_rate: Option<f64>,
+    /// Exclusion: left hop rate `q` (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_rate: Option<f64>,
+    /// Exclusion: lattice sites per cell `S` (default 32).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sites_per_cell: Option<usize>,
 }
 
 /// `[method]`
@@ -228,6 +239,9 @@ pub struct MeasureConfig {
     /// Fourier indices `m` (`omega = 2 pi m / L`, `1 <= m <= L/2`); default the powers of two.
     #[serde(default)]
     pub spectrum_frequencies: Vec<usize>,
+    /// Exclusion: start from a Bernoulli step and track the shock (`shock.csv`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub shock: bool,
 }
 
 impl MeasureConfig {
@@ -309,11 +323,11 @@ pub fn parse(text: &str) -> Result<Config, ConfigError> {
     toml::from_str(text).map_err(|e| toml_error(text, &e))
 }
 
-fn need(key: &str, v: Option<f64>) -> Result<f64, ConfigError> {
+pub(crate) fn need(key: &str, v: Option<f64>) -> Result<f64, ConfigError> {
     v.ok_or_else(|| ConfigError(format!("missing key {key}")))
 }
 
-fn forbid(model: &str, keys: &[(&str, bool)]) -> Result<(), ConfigError> {
+pub(crate) fn forbid(model: &str, keys: &[(&str, bool)]) -> Result<(), ConfigError> {
     for (k, present) in keys {
         if *present {
             return bad(format!("{k} does not apply to physics.model = \"{model}\""));
@@ -358,6 +372,10 @@ impl Config {
                         ("physics.right_passengers", p.right_passengers.is_some()),
                         ("physics.left_velocity", p.left_velocity.is_some()),
                         ("physics.right_velocity", p.right_velocity.is_some()),
+                        ("physics.right_rate", p.right_rate.is_some()),
+                        ("physics.left_rate", p.left_rate.is_some()),
+                        ("physics.sites_per_cell", p.sites_per_cell.is_some()),
+                        ("measure.shock", self.measure.shock),
                     ],
                 )?;
                 let boundaries = [
@@ -417,6 +435,10 @@ impl Config {
                         ("physics.initial_density", p.initial_density.is_some()),
                         ("physics.creation_rate", p.creation_rate.is_some()),
                         ("physics.degradation_rate", p.degradation_rate.is_some()),
+                        ("physics.right_rate", p.right_rate.is_some()),
+                        ("physics.left_rate", p.left_rate.is_some()),
+                        ("physics.sites_per_cell", p.sites_per_cell.is_some()),
+                        ("measure.shock", self.measure.shock),
                     ],
                 )?;
                 let tau = need("physics.tau", p.tau)?;
@@ -437,11 +459,12 @@ impl Config {
                 s.validate().map_err(|e| t.explain(e, tau))?;
                 System::Train(s)
             }
+            Model::Exclusion => self.resolve_exclusion(layout)?,
         };
         Ok(sys)
     }
 
-    fn dt(&self, dt_max: f64) -> Result<f64, ConfigError> {
+    pub(crate) fn dt(&self, dt_max: f64) -> Result<f64, ConfigError> {
         match (self.time.dt, self.time.dt_fraction) {
             (Some(_), Some(_)) => bad("time.dt and time.dt_fraction are both given: give one"),
             (None, None) => bad("missing key time.dt (or time.dt_fraction)"),

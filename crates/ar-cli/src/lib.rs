@@ -38,6 +38,7 @@
 pub mod advise;
 pub mod commands;
 pub mod config;
+pub mod exclusion;
 pub mod figure;
 pub mod output;
 pub mod plot;

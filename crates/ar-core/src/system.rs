@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use thiserror::Error;
 
+mod exclusion;
+pub use exclusion::{ExclusionStart, ExclusionSystem};
+
 /// The particle method of a system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -23,6 +26,8 @@ pub enum ParticleKind {
     LatticeWalkers,
     /// The event-driven train model.
     Trains,
+    /// The exclusion process on sites (`physics.model = "exclusion"`).
+    Exclusion,
 }
 
 /// The continuum method of a system.
@@ -117,6 +122,12 @@ pub enum Param {
     CreationRate,
     /// The degradation rate `k2` of `A -> 0`.
     DegradationRate,
+    /// The exclusion process's right hop rate `p`.
+    RightRate,
+    /// The exclusion process's left hop rate `q`.
+    LeftRate,
+    /// Lattice sites per cell `S` of the exclusion process.
+    SitesPerCell,
 }
 
 impl Param {
@@ -138,6 +149,9 @@ impl Param {
             Param::InitialDensity => "physics.initial_density",
             Param::CreationRate => "physics.creation_rate",
             Param::DegradationRate => "physics.degradation_rate",
+            Param::RightRate => "physics.right_rate",
+            Param::LeftRate => "physics.left_rate",
+            Param::SitesPerCell => "physics.sites_per_cell",
         }
     }
 }
@@ -153,6 +167,8 @@ pub enum Bound {
     ExplicitDecay,
     /// The explicit train continuum: continuum step `<= tau`.
     ExplicitTrain,
+    /// The explicit exclusion PDE: `dt <= min(dx^2 / (2D), 2D / ((p - q)(1 + 2/(3S)))^2)`.
+    ExplicitExclusion,
 }
 
 /// An invalid system. Parameters are named by [`Param`]; the message uses their config
@@ -212,6 +228,9 @@ pub fn unstable_text(bound: Bound, step: f64, step_max: f64, lambda: f64) -> Str
         Bound::ExplicitTrain => format!(
             "exceeds the explicit stability limit: continuum step {step} > dt_max = tau = {step_max}"
         ),
+        Bound::ExplicitExclusion => format!(
+            "exceeds the explicit exclusion-PDE limit dt_max = {step_max} = min(dx^2/(2D), 2D/((p - q)(1 + 2/(3S)))^2) (lambda = {lambda})"
+        ),
     }
 }
 
@@ -239,7 +258,15 @@ fn non_negative(param: Param, value: f64) -> Result<(), SystemError> {
     }
 }
 
-/// The method layout shared by the diffusion and train systems.
+/// Which model a layout belongs to (what its particle method may be).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Model {
+    Diffusion,
+    Train,
+    Exclusion,
+}
+
+/// The method layout shared by the diffusion, train and exclusion systems.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Layout {
     /// Particle method.
@@ -286,15 +313,27 @@ impl Layout {
         self.particle != ParticleKind::None && self.continuum != ContinuumKind::None
     }
 
-    fn validate(&self, cells: usize, train: bool) -> Result<(), SystemError> {
+    fn validate(&self, cells: usize, model: Model) -> Result<(), SystemError> {
         let bad = |s: String| Err(SystemError::Inconsistent(s));
-        match (self.particle, train) {
-            (ParticleKind::Trains, false) => {
+        let train = model == Model::Train;
+        match (self.particle, model) {
+            (ParticleKind::Trains, Model::Diffusion | Model::Exclusion) => {
                 return bad("method.particle = \"trains\" needs physics.model = \"train\"".into())
             }
-            (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, true) => {
+            (ParticleKind::Exclusion, Model::Diffusion | Model::Train) => {
+                return bad(
+                    "method.particle = \"exclusion\" needs physics.model = \"exclusion\"".into(),
+                )
+            }
+            (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, Model::Train) => {
                 return bad(
                     "physics.model = \"train\" takes method.particle = \"trains\" or \"none\""
+                        .into(),
+                )
+            }
+            (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, Model::Exclusion) => {
+                return bad(
+                    "physics.model = \"exclusion\" takes method.particle = \"exclusion\" or \"none\""
                         .into(),
                 )
             }
@@ -467,7 +506,7 @@ impl DiffusionSystem {
         positive(Param::Dt, self.dt)?;
         self.validate_ends()?;
         let l = &self.layout;
-        l.validate(self.grid.cells, false)?;
+        l.validate(self.grid.cells, Model::Diffusion)?;
         let dt_max = self.grid.dt_max(self.diffusion);
         if l.particle == ParticleKind::LatticeWalkers && self.lambda() > 0.5 {
             return Err(SystemError::Unstable {
@@ -644,7 +683,7 @@ impl TrainSystem {
             }
         }
         positive(Param::Dt, self.dt)?;
-        self.layout.validate(self.trains, true)?;
+        self.layout.validate(self.trains, Model::Train)?;
         if self.layout.continuum != ContinuumKind::None && self.continuum_dt() > self.dt_max() {
             return Err(SystemError::Unstable {
                 bound: Bound::ExplicitTrain,
@@ -666,6 +705,8 @@ pub enum System {
     Diffusion(DiffusionSystem),
     /// The train model.
     Train(TrainSystem),
+    /// The exclusion process and its fluctuating PDE.
+    Exclusion(ExclusionSystem),
 }
 
 impl System {
@@ -674,6 +715,7 @@ impl System {
         match self {
             System::Diffusion(s) => s.grid.cells,
             System::Train(s) => s.trains,
+            System::Exclusion(s) => s.cells,
         }
     }
     /// The layout.
@@ -681,6 +723,7 @@ impl System {
         match self {
             System::Diffusion(s) => &s.layout,
             System::Train(s) => &s.layout,
+            System::Exclusion(s) => &s.layout,
         }
     }
     /// Cell width (1 for trains).
@@ -688,6 +731,7 @@ impl System {
         match self {
             System::Diffusion(s) => s.grid.dx(),
             System::Train(_) => 1.0,
+            System::Exclusion(s) => s.dx(),
         }
     }
 }

@@ -127,7 +127,7 @@ impl DiffusionRun {
                 DiffusionRun::Lattice(compose(Some(p), block, left, right, sys)?)
             }
             ParticleKind::None => DiffusionRun::Lattice(compose(None, block, left, right, sys)?),
-            ParticleKind::Trains => {
+            ParticleKind::Trains | ParticleKind::Exclusion => {
                 return Err(CouplingError::WrongModel {
                     particle: l.particle,
                     model: "diffusion",

@@ -10,6 +10,7 @@
 //! - [`Hybrid`] and [`HybridBuilder`]: compose methods by hand.
 //! - [`diffusion::DiffusionRun`]: the diffusion systems of a `DiffusionSystem`.
 //! - [`train::TrainRun`]: the train-model systems of a `TrainSystem`.
+//! - [`exclusion::ExclusionRun`]: the exclusion systems of an `ExclusionSystem`.
 //! - [`SystemRun`]: either, from an `ar_core::system::System`.
 //!
 //! # Example
@@ -60,6 +61,7 @@
 mod books;
 pub mod diffusion;
 mod error;
+pub mod exclusion;
 mod hybrid;
 mod system_run;
 pub mod train;

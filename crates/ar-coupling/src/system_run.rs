@@ -1,6 +1,7 @@
 //! A run of any system: the type a driver checkpoints and the CLI and Python build.
 
 use crate::diffusion::DiffusionRun;
+use crate::exclusion::ExclusionRun;
 use crate::train::TrainRun;
 use crate::{CouplingError, MassBalance, Simulation, Streams};
 use ar_core::system::System;
@@ -13,6 +14,8 @@ pub enum SystemRun {
     Diffusion(Box<DiffusionRun>),
     /// Train model.
     Train(Box<TrainRun>),
+    /// Exclusion process.
+    Exclusion(Box<ExclusionRun>),
 }
 
 impl SystemRun {
@@ -26,6 +29,9 @@ impl SystemRun {
                 SystemRun::Diffusion(Box::new(DiffusionRun::new(s, seed, replica)?))
             }
             System::Train(s) => SystemRun::Train(Box::new(TrainRun::new(s, seed, replica)?)),
+            System::Exclusion(s) => {
+                SystemRun::Exclusion(Box::new(ExclusionRun::new(s, seed, replica)?))
+            }
         })
     }
 
@@ -33,6 +39,7 @@ impl SystemRun {
         match self {
             SystemRun::Diffusion(s) => s.as_ref(),
             SystemRun::Train(s) => s.as_ref(),
+            SystemRun::Exclusion(s) => s.as_ref(),
         }
     }
 }
@@ -45,6 +52,7 @@ impl Simulation for SystemRun {
         match self {
             SystemRun::Diffusion(s) => s.step(rngs),
             SystemRun::Train(s) => s.step(rngs),
+            SystemRun::Exclusion(s) => s.step(rngs),
         }
     }
     fn observe(&self, out: &mut [f64]) -> bool {

@@ -91,6 +91,7 @@ pub fn check(src: &Source) -> Result<Check, ConfigError> {
         model: match sys {
             System::Diffusion(_) => "diffusion",
             System::Train(_) => "train",
+            System::Exclusion(_) => "exclusion",
         },
     })
 }

@@ -139,6 +139,23 @@ pub enum TheoryError {
          reservoir band with reactions is not modelled; use lattice walkers"
     )]
     GaussianReservoirReactions,
+    /// An exclusion system without an exact theory here.
+    #[error("no exact theory: {case}")]
+    NoExclusionTheory {
+        /// Which case.
+        case: crate::exclusion::ExclusionCase,
+    },
+    /// A symmetric exclusion hybrid whose raw-moment equation is too large for the dense
+    /// solve (fewer particle sites or continuum cells bring it within the limit).
+    #[error(
+        "no exact theory computed: the exclusion hybrid's moment equation has {unknowns} unknowns, more than the dense limit {limit} (fewer particle cells or sites_per_cell)"
+    )]
+    ExclusionTooLarge {
+        /// `(d + 1)(d + 2) / 2`, `d` the continuum cells plus the particle sites.
+        unknowns: usize,
+        /// [`crate::exclusion::HYBRID_MAX_UNKNOWNS`].
+        limit: usize,
+    },
     /// The system description itself is invalid.
     #[error(transparent)]
     System(#[from] SystemError),

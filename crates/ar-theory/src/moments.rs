@@ -5,7 +5,7 @@ use crate::diffusion::RoundedHandshake;
 use crate::lyapunov::Path;
 use crate::train::{TrainMoments, TrainTheoryKind};
 use crate::TheoryError;
-use ar_core::system::{ParticleKind, System};
+use ar_core::system::{ContinuumKind, ParticleKind, System};
 use ar_core::Fill;
 use faer::Mat;
 use std::fmt;
@@ -71,6 +71,12 @@ pub enum TheoryKind {
     /// Gaussian walkers without a boundary layer (no reservoir, or one reservoir and one
     /// wall): a uniform product-Poisson law.
     ProductPoisson,
+    /// Exact mean and current only (open TASEP by the matrix product): the covariance
+    /// entries are `NaN`.
+    MeanOnly,
+    /// Exact while the continuum occupations stay in `[0, 1]` (the mobility's clamp is
+    /// not modelled): the symmetric exclusion continuum and hybrid.
+    ExactUnclamped,
 }
 
 impl fmt::Display for TheoryKind {
@@ -90,6 +96,12 @@ impl fmt::Display for TheoryKind {
             TheoryKind::Conditional => "exact, conditional on the conserved total",
             TheoryKind::Multinomial => "exact: multinomial, conditional on the conserved total",
             TheoryKind::ProductPoisson => "product-Poisson, uniform",
+            TheoryKind::MeanOnly => {
+                "exact mean and current (DEHP matrix product); no exact covariance (NaN)"
+            }
+            TheoryKind::ExactUnclamped => {
+                "exact while continuum occupations stay in [0, 1] (the mobility clamp is not modelled)"
+            }
         })
     }
 }
@@ -110,6 +122,8 @@ pub enum Solver {
     ProductPoisson,
     /// One of the train theories (`LinearNoise`, `DiscreteContinuum`, `DiscreteHybrid`).
     Train(TrainTheoryKind),
+    /// One of the exclusion paths ([`crate::exclusion::ExclusionSolver`]).
+    Exclusion(crate::exclusion::ExclusionSolver),
 }
 
 impl Solver {
@@ -124,6 +138,7 @@ impl Solver {
             Solver::Train(TrainTheoryKind::LinearNoise) => "LinearNoise",
             Solver::Train(TrainTheoryKind::DiscreteContinuum) => "DiscreteContinuum",
             Solver::Train(TrainTheoryKind::DiscreteHybrid) => "DiscreteHybrid",
+            Solver::Exclusion(e) => e.name(),
         }
     }
 }
@@ -165,6 +180,9 @@ pub struct Moments {
     pub residual: f64,
     /// What the theory is.
     pub kind: TheoryKind,
+    /// Exclusion systems: the exact stationary current through the middle face, particles
+    /// per unit time (`None` for the other models).
+    pub current: Option<f64>,
     /// Which solver ran.
     pub solver: Solver,
 }
@@ -180,6 +198,8 @@ impl Moments {
 ///
 /// - diffusion: [`crate::diffusion::diffusion`] (mean, `C = A C A^T + Sigma`), lags
 ///   `A^k C`, expected periodograms;
+/// - exclusion: [`crate::exclusion::exclusion_moments`] (no two-time theory: lags and
+///   spectra are left empty);
 /// - trains: [`crate::train::theory`]; lags of the state `X = (n, p)` from the step map of
 ///   the hybrid theory or, for pure particles and pure continua, of
 ///   [`crate::train::discrete_hybrid`] (the driver's own step, which agrees with the static
@@ -236,6 +256,7 @@ pub fn moments(sys: &System, request: &Request) -> Result<Moments, TheoryError> 
                 velocity: None,
                 residual: s.residual,
                 kind,
+                current: None,
                 solver: s.solver,
                 mean: s.mean,
                 cov: s.cov,
@@ -268,7 +289,30 @@ pub fn moments(sys: &System, request: &Request) -> Result<Moments, TheoryError> 
                 }),
                 residual: th.residual,
                 kind: TheoryKind::LinearNoise,
+                current: None,
                 solver: Solver::Train(th.kind),
+            })
+        }
+        System::Exclusion(e) => {
+            let th = crate::exclusion::exclusion_moments(e)?;
+            let m = th.mean.len();
+            let kind = match (&th.cov, e.layout.continuum) {
+                (None, _) => TheoryKind::MeanOnly,
+                (Some(_), ContinuumKind::Stochastic) => TheoryKind::ExactUnclamped,
+                (Some(_), _) => TheoryKind::Exact,
+            };
+            let cov = th.cov.unwrap_or_else(|| vec![f64::NAN; m * m]);
+            Ok(Moments {
+                structure_factor: crate::structure_factor(m, &cov),
+                mean: th.mean,
+                cov,
+                lags: Vec::new(),
+                spectrum: None,
+                velocity: None,
+                residual: th.residual,
+                kind,
+                current: Some(th.current),
+                solver: th.solver,
             })
         }
     }

@@ -91,7 +91,9 @@ impl Sys {
     fn scale(&self) -> anyhow::Result<f64> {
         match &self.ran.sys {
             System::Diffusion(d) => Ok(d.left_density / d.grid.dx()),
-            System::Train(_) => anyhow::bail!("the dynamics figure is a diffusion figure"),
+            System::Train(_) | System::Exclusion(_) => {
+                anyhow::bail!("the dynamics figure is a diffusion figure")
+            }
         }
     }
 

@@ -75,7 +75,7 @@ fn theory_curve(sys: &System, scale: f64, label: &str) -> anyhow::Result<Curve> 
 fn scale(sys: &System) -> anyhow::Result<f64> {
     match sys {
         System::Diffusion(d) => Ok(d.left_density / d.grid.dx()),
-        System::Train(_) => anyhow::bail!("figure 3 is a diffusion figure"),
+        System::Train(_) | System::Exclusion(_) => anyhow::bail!("figure 3 is a diffusion figure"),
     }
 }
 

@@ -214,7 +214,9 @@ impl Case {
 fn train_sys(ran: &Ran) -> anyhow::Result<&ar_core::system::TrainSystem> {
     match &ran.sys {
         System::Train(t) => Ok(t),
-        System::Diffusion(_) => Err(anyhow!("{} is not a train config", ran.shipped.file)),
+        System::Diffusion(_) | System::Exclusion(_) => {
+            Err(anyhow!("{} is not a train config", ran.shipped.file))
+        }
     }
 }
 

@@ -96,7 +96,9 @@ pub fn diffusion_with(sys: &DiffusionSystem, opts: &Options) -> Result<Stationar
     let m = sys.grid.cells;
     let l = &sys.layout;
     match l.particle {
-        ParticleKind::Trains => return Err(TheoryError::TrainsInDiffusion),
+        ParticleKind::Trains | ParticleKind::Exclusion => {
+            return Err(TheoryError::TrainsInDiffusion)
+        }
         ParticleKind::GaussianWalkers if l.is_hybrid() => {
             return Err(TheoryError::GaussianHybrid {
                 noisy_faces: l.particle_cells.end + 1,

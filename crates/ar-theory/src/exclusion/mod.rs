@@ -8,6 +8,7 @@
 //! | symmetric exclusion PDE: exact stationary covariance | [`symmetric_pde`] | module `pde` |
 //! | ring with `N` particles: uniform (canonical Bernoulli) law, hypergeometric cells | [`ring_cells`] | |
 //! | shock diffusion | [`shock_diffusion`] | Ferrari, Fontes, Probab. Theory Relat. Fields 99 (1994) 305; Belitsky, Schütz, Electron. J. Probab. 7 (2002) 11 |
+//! | an `ExclusionSystem` (what `moments` answers): particles, continuum, symmetric hybrid | [`exclusion_moments`] | module `system`; the hybrid: module `hybrid` |
 //! | any short open chain, `L <= 10`: the stationary law of the `2^L`-state generator | [`small_chain`] | test oracle |
 //!
 //! Conventions: sites of spacing 1; a particle hops right at rate `p`, left at rate `q`,
@@ -17,18 +18,22 @@
 //! `alpha = p r_L`, `beta = p (1 - r_R)`.
 
 mod closed;
+mod hybrid;
 mod pde;
 mod small;
 mod ssep;
+mod system;
 mod tasep;
 #[cfg(test)]
 mod tests;
 
+pub use hybrid::{symmetric_hybrid, HYBRID_MAX_UNKNOWNS};
 pub use pde::{symmetric_pde, SymmetricPde};
 pub use small::{small_chain, ChainRates, SmallChain, SMALL_CHAIN_MAX};
 pub use ssep::{
     lump_covariance, lump_mean, ssep_covariance_closed, ssep_moments, ssep_profile, SsepMoments,
 };
+pub use system::{exclusion_moments, ExclusionCase, ExclusionMoments, ExclusionSolver};
 pub use tasep::{tasep, Tasep, TasepPhase};
 
 /// The diffusion coefficient of a shock between Bernoulli occupations `r_L < r_R` in the
