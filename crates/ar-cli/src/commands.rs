@@ -213,8 +213,13 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let signals =
                 run::Signals::install().context("installing the SIGINT/SIGTERM handlers")?;
             let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-            let res = match run::run_with(&sys, &opt, Some(ck), Some(signals.flag.clone()))? {
-                Outcome::Done(res) => res,
+            let (res, measures) = match run::run_with(
+                &sys,
+                &opt,
+                Some(ck),
+                Some(signals.flag.clone()),
+            )? {
+                Outcome::Done(res, measures) => (res, measures),
                 Outcome::Interrupted => {
                     eprintln!(
                         "arsim: interrupted; state saved in {}; continue with `arsim run --resume {}`",
@@ -225,7 +230,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     std::process::exit(signals.exit_code());
                 }
             };
-            let files = run_files(&cfg, &sys, &opt, &res, &th)?;
+            let files = run_files(&cfg, &sys, &opt, &res, &th, &measures)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -253,7 +258,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let cfg = &shard.config;
             let opt = Meta::of_shard(&shard).options(&sys, 1);
             let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-            let files = run_files(cfg, &sys, &opt, &shard.result, &th)?;
+            let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -857,6 +862,7 @@ fn run_files(
     opt: &Plan,
     res: &RunResult,
     th: &Result<Moments, TheoryError>,
+    measures: &run::Measures,
 ) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
@@ -886,7 +892,8 @@ fn run_files(
             }
         }
     }
-    let summary = run_summary(cfg, sys, opt, res, th, agreement(&drows, vrows.as_deref()));
+    let mut summary = run_summary(cfg, sys, opt, res, th, agreement(&drows, vrows.as_deref()));
+    crate::exclusion::outputs(&mut f, &mut summary, sys, measures, t);
     f.text(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",

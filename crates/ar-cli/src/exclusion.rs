@@ -141,3 +141,61 @@ pub fn check_lines(e: &ExclusionSystem) -> String {
     );
     s
 }
+
+/// The observers of a run of `sys`: for an open exclusion system the current through the
+/// middle face (global face `M / 2`) and, with `measure.shock` (a
+/// [`ExclusionStart::Step`] start), the shock tracker; `None` for every other system.
+pub fn observers(sys: &System, setup: &ar_driver::Setup) -> crate::run::Measures {
+    let System::Exclusion(e) = sys else {
+        return None;
+    };
+    if e.periodic {
+        return None;
+    }
+    let current = ar_driver::MiddleCurrent::new(setup, e.cells / 2, e.dx(), e.dt);
+    let shock = (e.start == ExclusionStart::Step)
+        .then(|| ar_driver::ShockTracker::new(e.dx(), e.dt, e.right_density - e.left_density));
+    Some((current, shock))
+}
+
+/// `shock.csv`: `time,mean,var,var_err` of the shock displacement over the replicas.
+pub fn shock_csv(t: &ar_driver::ShockTracker) -> String {
+    let mut s = String::from("time,mean,var,var_err\n");
+    for r in t.rows() {
+        s += &format!("{},{},{},{}\n", r.time, r.mean, r.var, r.var_err);
+    }
+    s
+}
+
+/// What an exclusion run adds to its files and `summary.json`: `"current": {"mean", "err",
+/// "theory"}` (particles through the middle face per unit time, batch-means error; the
+/// exact stationary current where the theory has one) and, with a shock, `shock.csv` and
+/// `"shock_diffusion": {"mean", "err", "exact"}` (Ferrari–Fontes `D_s`).
+pub fn outputs(
+    files: &mut crate::output::Files,
+    summary: &mut serde_json::Value,
+    sys: &System,
+    measures: &crate::run::Measures,
+    theory: Option<&ar_theory::Moments>,
+) {
+    let (System::Exclusion(e), Some((current, shock))) = (sys, measures) else {
+        return;
+    };
+    let th = theory.and_then(|t| t.current);
+    if let Some(c) = current.estimate() {
+        summary["current"] = serde_json::json!({ "mean": c.mean, "err": c.err, "theory": th });
+    }
+    if let Some(t) = shock {
+        files.text("shock.csv", shock_csv(t));
+        let exact = ar_theory::exclusion::shock_diffusion(
+            e.right_rate,
+            e.left_rate,
+            e.left_density,
+            e.right_density,
+        );
+        if let Some(d) = t.diffusion() {
+            summary["shock_diffusion"] =
+                serde_json::json!({ "mean": d.mean, "err": d.err, "exact": exact });
+        }
+    }
+}

@@ -29,12 +29,17 @@ pub fn has_velocities(sys: &System) -> bool {
     matches!(sys, System::Train(_))
 }
 
+/// The observers a CLI run attaches: for exclusion runs the current through the middle
+/// face and, with `measure.shock`, the shock tracker ([`crate::exclusion::observers`]);
+/// `None` otherwise (which a checkpoint stores as it stores no observer).
+pub type Measures = Option<(ar_driver::MiddleCurrent, Option<ar_driver::ShockTracker>)>;
+
 /// The outcome of [`run_with`]: finished statistics, or an interrupted run whose state is
 /// saved.
 #[derive(Debug)]
 pub enum Outcome {
-    /// All replicas finished.
-    Done(Box<RunResult>),
+    /// All replicas finished: the built-in statistics and the merged observers.
+    Done(Box<RunResult>, Box<Measures>),
     /// The interrupt flag was raised: every unfinished replica saved its state in the
     /// checkpoint folder.
     Interrupted,
@@ -76,10 +81,13 @@ pub fn run_with(
     if let Some(flag) = interrupt {
         driver = driver.with_interrupt(flag);
     }
-    let out = driver.run(|seed, replica| build(sys, seed, replica));
+    let out = driver.run_observed(
+        |seed, replica| build(sys, seed, replica),
+        |setup| crate::exclusion::observers(sys, setup),
+    );
     bar.finish_and_clear();
     Ok(match out? {
-        ar_driver::Outcome::Done(f) => Outcome::Done(Box::new(f.result)),
+        ar_driver::Outcome::Done(f) => Outcome::Done(Box::new(f.result), Box::new(f.observer)),
         ar_driver::Outcome::Interrupted => Outcome::Interrupted,
     })
 }
@@ -89,8 +97,16 @@ pub fn run_with(
 /// # Errors
 /// As [`run_with`].
 pub fn run(sys: &System, plan: &Plan) -> anyhow::Result<RunResult> {
+    Ok(run_measured(sys, plan)?.0)
+}
+
+/// [`run`] with the merged observers.
+///
+/// # Errors
+/// As [`run_with`].
+pub fn run_measured(sys: &System, plan: &Plan) -> anyhow::Result<(RunResult, Measures)> {
     match run_with(sys, plan, None, None)? {
-        Outcome::Done(r) => Ok(*r),
+        Outcome::Done(r, m) => Ok((*r, *m)),
         Outcome::Interrupted => anyhow::bail!("interrupted"),
     }
 }

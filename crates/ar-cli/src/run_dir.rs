@@ -367,9 +367,15 @@ pub fn is_result_file(n: &str) -> bool {
     let Some((stem, ext)) = n.rsplit_once('.') else {
         return false;
     };
-    let ours = ["density", "velocity", "structure_factor", "spectrum"]
-        .iter()
-        .any(|s| stem == *s || stem.starts_with(&format!("{s}_")));
+    let ours = [
+        "density",
+        "velocity",
+        "structure_factor",
+        "spectrum",
+        "shock",
+    ]
+    .iter()
+    .any(|s| stem == *s || stem.starts_with(&format!("{s}_")));
     ours && matches!(ext, "csv" | "npy" | "png" | "svg")
 }
 
@@ -630,6 +636,7 @@ mod tests {
             "velocity.svg",
             "spectrum.csv",
             "structure_factor.csv",
+            "shock.csv",
         ] {
             assert!(is_result_file(n), "{n}");
         }

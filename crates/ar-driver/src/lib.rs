@@ -13,6 +13,7 @@
 //! | [`Driver`] | runs a plan, with optional [`Checkpoints`], an interrupt flag and a progress callback |
 //! | [`RunResult`] | the built-in statistics: equal-time covariances of the `M` cell values (and of `M` velocities), two-time correlations at the lags, the mode spectrum, mass books |
 //! | [`Observer`] | a user statistic: recorded per step, saved in checkpoints, merged in replica order |
+//! | [`MiddleCurrent`], [`ShockTracker`] | observers of the exclusion model: the current through a face, a shock's position |
 //! | [`Outcome`], [`Finished`] | the merged result, the merged observer and the final simulations, or an interrupted run |
 //! | [`DriverError`] | every way a run can fail, found before the first step where possible |
 //!
@@ -78,6 +79,7 @@ mod checkpoint;
 mod driver;
 mod error;
 mod observer;
+mod observers;
 mod plan;
 mod replica;
 mod stats;
@@ -86,6 +88,7 @@ pub use checkpoint::{write_atomic, Checkpoints, SaveEvery};
 pub use driver::{Driver, Finished, Outcome};
 pub use error::DriverError;
 pub use observer::{Observation, Observer, Setup};
+pub use observers::{Estimate, MiddleCurrent, ShockRow, ShockTracker};
 pub use plan::{Plan, Spectrum, BATCHES};
 pub use stats::RunResult;
 

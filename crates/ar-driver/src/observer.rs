@@ -18,6 +18,9 @@ pub struct Observation<'a> {
     pub valid: bool,
     /// Whether this step is a sample (`step % sample_every == 0`).
     pub sample: bool,
+    /// The simulation's mass books after the step, when the observer asked for them
+    /// ([`Observer::wants_books`]).
+    pub books: Option<ar_coupling::MassBalance>,
 }
 
 /// What an observer is built with, once per replica (a resumed replica brings its saved
@@ -58,6 +61,12 @@ pub trait Observer: Serialize + DeserializeOwned + Send {
         false
     }
 
+    /// Whether [`Observation::books`] should carry the mass books (`false`, the default:
+    /// reading them costs one pass over the cells per record).
+    fn wants_books(&self) -> bool {
+        false
+    }
+
     /// Record one measured step (only samples unless [`every_step`](Observer::every_step)).
     fn record(&mut self, obs: &Observation<'_>);
 
@@ -73,9 +82,44 @@ impl Observer for () {
     fn merge(&mut self, _: &Self) {}
 }
 
+/// `None` observes nothing (and serializes as `()` does, so a checkpoint of a run without
+/// an observer restores as `None`).
+impl<O: Observer> Observer for Option<O> {
+    fn every_step(&self) -> bool {
+        self.as_ref().is_some_and(|o| o.every_step())
+    }
+
+    fn wants_books(&self) -> bool {
+        self.as_ref().is_some_and(|o| o.wants_books())
+    }
+
+    fn record(&mut self, obs: &Observation<'_>) {
+        if let Some(o) = self {
+            o.record(obs);
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(o) = self {
+            o.finish();
+        }
+    }
+
+    fn merge(&mut self, later: &Self) {
+        // One factory builds every replica's observer: both are `Some` or both `None`.
+        if let (Some(a), Some(b)) = (self.as_mut(), later) {
+            a.merge(b);
+        }
+    }
+}
+
 impl<A: Observer, B: Observer> Observer for (A, B) {
     fn every_step(&self) -> bool {
         self.0.every_step() || self.1.every_step()
+    }
+
+    fn wants_books(&self) -> bool {
+        self.0.wants_books() || self.1.wants_books()
     }
 
     fn record(&mut self, obs: &Observation<'_>) {

@@ -204,6 +204,7 @@ where
         let mut obs = vec![0.0; self.sim.observables()];
         let every_step = self.stats.every_step() || self.observer.every_step();
         let user_every = self.observer.every_step();
+        let books = self.observer.wants_books();
         let mut saved_at = self.step;
         let mut reported = self.step;
         sh.report(self.step);
@@ -234,6 +235,7 @@ where
                             values: &obs,
                             valid,
                             sample,
+                            books: books.then(|| self.sim.balance()),
                         });
                     }
                 }
