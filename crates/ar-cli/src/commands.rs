@@ -72,7 +72,7 @@ pub enum Command {
     },
     /// Reproduce one of the article's figures (fig3, fig6, fig7) or the dynamics figure, theory overlaid.
     Figure {
-        /// `fig3`, `fig6`, `fig7`, `dynamics` or `dynamics-train`.
+        /// `fig3`, `fig6`, `fig7`, `dynamics`, `dynamics-train`, `morphogen`, `periodic`, `tasep` or `shock`.
         name: String,
         /// Output folder (default `out/NAME`).
         #[arg(long)]

@@ -151,6 +151,28 @@ fn unknown_figure_is_refused_before_anything_is_written() {
     assert!(!out.exists());
 }
 
+/// The exclusion figures' quick variants (a few seconds): every file written.
+#[test]
+fn quick_exclusion_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["tasep", "shock"] {
+        figure::figure(name, tmp.path(), true).expect("figure");
+        assert_picture(tmp.path(), name);
+        for ext in ["csv", "svg"] {
+            assert!(
+                tmp.path().join(format!("{name}.{ext}")).exists(),
+                "{name}.{ext}"
+            );
+        }
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join(format!("{name}_summary.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["figure"], name);
+    }
+    no_temporaries(tmp.path());
+}
+
 /// The quick figures end to end (about a minute each in release):
 /// `cargo test --release -p ar-cli --test figures -- --ignored`.
 #[test]

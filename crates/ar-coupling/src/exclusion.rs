@@ -16,13 +16,18 @@
 //!
 //! Every site starts as an independent Bernoulli draw of its cell's
 //! [`ExclusionSystem::initial_profile`] (from the replica's [`Component::Initial`]
-//! stream); continuum cells start at the profile.
+//! stream); continuum cells start at the profile, except from a Bernoulli step
+//! ([`ExclusionStart::Step`], the shock measurement) with a stochastic continuum, whose
+//! cells start at `n / S` with `n ~ Binomial(S, u)` (the cell law of the Bernoulli sites,
+//! drawn after the particle sites): a continuum started at the mean would need its
+//! cell-scale relaxation time `S^2 / (2D)` to build the fluctuations that move the shock.
 
 use crate::{CouplingError, Hybrid};
 use ar_core::seed::{stream, Component};
-use ar_core::system::{ContinuumKind, ExclusionSystem, ParticleKind};
+use ar_core::system::{ContinuumKind, ExclusionStart, ExclusionSystem, ParticleKind};
 use ar_particles::{Exclusion, ExclusionBoundary, ExclusionParams, SiteEnd};
 use ar_spde::{ExclusionPde, ExclusionPdeParams};
+use rand::Rng;
 
 /// An exclusion run of any layout.
 ///
@@ -54,7 +59,11 @@ impl Hybrid<Exclusion, ExclusionPde> {
         let ring = sys.periodic;
         let hybrid_ring = ring && l.is_hybrid();
         let mut rng = stream(seed, replica, Component::Initial);
-        let make_c = |cells: Vec<usize>| -> Result<Option<ExclusionPde>, CouplingError> {
+        let binomial =
+            sys.start == ExclusionStart::Step && l.continuum == ContinuumKind::Stochastic;
+        let make_c = |cells: Vec<usize>,
+                      rng: &mut ar_core::seed::SimRng|
+         -> Result<Option<ExclusionPde>, CouplingError> {
             if cells.is_empty() || l.continuum == ContinuumKind::None {
                 return Ok(None);
             }
@@ -70,17 +79,19 @@ impl Hybrid<Exclusion, ExclusionPde> {
                     sys.dt,
                 )
             };
-            let init: Vec<f64> = cells.iter().map(|&i| profile[i]).collect();
+            let s = sys.sites_per_cell;
+            let init: Vec<f64> = cells
+                .iter()
+                .map(|&i| {
+                    if binomial {
+                        let n = (0..s).filter(|_| rng.random::<f64>() < profile[i]).count();
+                        n as f64 / s as f64
+                    } else {
+                        profile[i]
+                    }
+                })
+                .collect();
             Ok(Some(ExclusionPde::new(params, &init)?))
-        };
-        let (left, right) = if hybrid_ring {
-            (
-                None,
-                make_c((block.end..m).chain(0..block.start).collect())?,
-            )
-        } else {
-            let [lb, rb] = l.continuum_blocks(m);
-            (make_c(lb.collect())?, make_c(rb.collect())?)
         };
         let mut b = Hybrid::builder(sys.left_density, sys.right_density);
         if ring {
@@ -111,8 +122,18 @@ impl Hybrid<Exclusion, ExclusionPde> {
                 boundary,
             };
             let p = Exclusion::new(params, &profile[block.clone()], &mut rng)?;
-            b = b.particles(block, p);
+            b = b.particles(block.clone(), p);
         }
+        let (left, right) = if hybrid_ring {
+            (
+                None,
+                make_c((block.end..m).chain(0..block.start).collect(), &mut rng)?,
+            )
+        } else {
+            let [lb, rb] = l.continuum_blocks(m);
+            let left = make_c(lb.collect(), &mut rng)?;
+            (left, make_c(rb.collect(), &mut rng)?)
+        };
         if let Some(c) = left {
             b = b.continuum_left(c);
         }

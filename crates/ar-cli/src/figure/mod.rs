@@ -18,14 +18,21 @@
 //!   variance/mean and a covariance row of pure particles and both hybrids.
 //! - [`periodic`]: a particle patch in a periodic domain: variance/mean of lattice and
 //!   Gaussian walkers with either continuum.
+//! - [`tasep`]: the open TASEP's profile and current, particles and the stochastic
+//!   exclusion hybrid, against the DEHP matrix product.
+//! - [`shock`]: the variance of an ASEP shock's position against `D_s t`, particles and
+//!   both exclusion hybrids.
 
 pub mod bounds;
 pub mod dynamics;
 pub mod dynamics_train;
+mod exclusion_run;
 pub mod fig3;
 mod lagged;
 pub mod morphogen;
 pub mod periodic;
+pub mod shock;
+pub mod tasep;
 pub mod train;
 
 use crate::config::{self, Config, ConfigError, System};
@@ -35,7 +42,7 @@ use ar_driver::Plan;
 use std::path::Path;
 
 /// The figures [`figure`] knows.
-pub const NAMES: [&str; 7] = [
+pub const NAMES: [&str; 9] = [
     "fig3",
     "fig6",
     "fig7",
@@ -43,6 +50,8 @@ pub const NAMES: [&str; 7] = [
     "dynamics-train",
     "morphogen",
     "periodic",
+    "tasep",
+    "shock",
 ];
 
 /// A shipped config: its file name under `configs/figures/`, its text (embedded at build
@@ -76,6 +85,8 @@ pub fn shipped_configs() -> Vec<Shipped> {
     v.extend_from_slice(&dynamics_train::configs());
     v.extend_from_slice(&morphogen::configs());
     v.extend_from_slice(&periodic::configs());
+    v.extend_from_slice(&tasep::configs());
+    v.extend_from_slice(&shock::configs());
     v
 }
 
@@ -183,7 +194,9 @@ impl Ran {
 /// - `dynamics`: `dynamics.{png,svg}`, `dynamics.csv`, `dynamics_theory.csv` and
 ///   `dynamics_summary.json`, see [`dynamics`];
 /// - `morphogen`, `periodic`: `NAME.{png,svg}`, one CSV per run and `NAME_summary.json`,
-///   see [`morphogen`] and [`periodic`].
+///   see [`morphogen`] and [`periodic`];
+/// - `tasep`, `shock`: `NAME.{png,svg}`, `NAME.csv` and `NAME_summary.json`, see
+///   [`tasep`] and [`shock`].
 ///
 /// # Errors
 /// An unknown name is a [`ConfigError`] (exit code 2) that lists the known ones, raised
@@ -206,6 +219,8 @@ pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
         "dynamics-train" => dynamics_train::dynamics_train(out, quick)?,
         "morphogen" => morphogen::morphogen(out, quick)?,
         "periodic" => periodic::periodic(out, quick)?,
+        "tasep" => tasep::tasep(out, quick)?,
+        "shock" => shock::shock(out, quick)?,
         _ => unreachable!("checked above"),
     }
     println!(

@@ -105,7 +105,7 @@ impl Step {
         let mut ghost = |u: usize, e: &mut usize| -> Vec<usize> {
             let g: Vec<usize> = (*e..*e + s).collect();
             *e += s;
-            ghost_of.extend(std::iter::repeat(Some(u)).take(s));
+            ghost_of.extend(std::iter::repeat_n(Some(u), s));
             g
         };
         let gl = has_l.then(|| ghost(slot_of_cell[blk.start - 1], &mut e));
@@ -283,7 +283,7 @@ impl Step {
     }
 
     /// `exp(dt L) m`, Taylor series in substeps of `p h <= 1/2`.
-    fn evolve(&self, m: &mut Vec<f64>) {
+    fn evolve(&self, m: &mut [f64]) {
         let n_sub = (2.0 * self.p * self.dt).ceil().max(1.0) as usize;
         let h = self.dt / n_sub as f64;
         let mut term = vec![0.0; m.len()];
