@@ -655,14 +655,20 @@ fn bad_exclusion_configs_are_refused_and_good_ones_run_with_theory() {
         .replace("dt = 4.0", "dt = 0.5")
         .replace("steps = 4000\nburn_in = 200", "steps = 100")
         .replace("[run]", "[measure]\nshock = true\n[run]");
-    let cfg = write_config(tmp.path(), "shock.toml", &shock);
-    let out = tmp.path().join("shock");
-    run_ok(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    let csv = std::fs::read_to_string(out.join("shock.csv")).unwrap();
+    let shock_cfg = write_config(tmp.path(), "shock.toml", &shock);
+    let shock_out = tmp.path().join("shock");
+    run_ok(&[
+        "run",
+        shock_cfg.to_str().unwrap(),
+        "--out",
+        shock_out.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(shock_out.join("shock.csv")).unwrap();
     assert!(csv.starts_with("time,mean,var,var_err\n"), "{csv}");
     assert_eq!(csv.lines().count(), 101);
     let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(shock_out.join("summary.json")).unwrap())
+            .unwrap();
     assert!((s["shock_diffusion"]["exact"].as_f64().unwrap() - 0.5).abs() < 1e-12);
     assert!(s["shock_diffusion"]["mean"].as_f64().unwrap() > 0.0);
     let th = tmp.path().join("th");

@@ -221,3 +221,78 @@ impl Observer for ShockTracker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ar_coupling::MassBalance;
+
+    fn setup(batch_len: u64) -> Setup {
+        Setup {
+            replica: 0,
+            observables: 2,
+            cells: 2,
+            samples: 100,
+            batch_len,
+        }
+    }
+
+    /// A made-up flow: 3 particles per step enter on the left and pass the middle face,
+    /// so the mass left of it stays put and the current is 3 / dt.
+    #[test]
+    fn the_current_is_the_inflow_less_what_stays_left() {
+        let mut c = MiddleCurrent::new(&setup(4), 1, 2.0, 0.5);
+        for step in 1..=41u64 {
+            let books = MassBalance {
+                left_in: 3.0 * step as f64,
+                ..Default::default()
+            };
+            c.record(&Observation {
+                step,
+                values: &[0.25, 0.5],
+                valid: true,
+                sample: true,
+                books: Some(books),
+            });
+        }
+        assert_eq!(c.batches().len(), 10);
+        let e = c.estimate().unwrap();
+        assert!((e.mean - 6.0).abs() < 1e-12 && e.err.abs() < 1e-12, "{e:?}");
+    }
+
+    /// Two replicas with displacements `+d` and `-d` at every sample: mean 0, variance
+    /// `2 d^2` (unbiased over two), and `Var X(T) / T` from the last sample.
+    #[test]
+    fn the_shock_moments_are_over_the_replicas() {
+        let run = |sign: f64| {
+            let mut t = ShockTracker::new(1.0, 0.1, 0.5);
+            for step in 1..=10u64 {
+                // mass(t) = initial - 0.5 d  gives the displacement d.
+                let d = sign * step as f64;
+                let books = MassBalance {
+                    initial: 100.0,
+                    ..Default::default()
+                };
+                t.record(&Observation {
+                    step,
+                    values: &[100.0 - 0.5 * d],
+                    valid: true,
+                    sample: true,
+                    books: Some(books),
+                });
+            }
+            t.finish();
+            t
+        };
+        let mut a = run(1.0);
+        a.merge(&run(-1.0));
+        let rows = a.rows();
+        assert_eq!(rows.len(), 10);
+        let last = rows[9];
+        assert!((last.time - 1.0).abs() < 1e-12);
+        assert!(last.mean.abs() < 1e-12);
+        assert!((last.var - 200.0).abs() < 1e-9, "{last:?}");
+        let d = a.diffusion().unwrap();
+        assert!((d.mean - 200.0).abs() < 1e-9);
+    }
+}
