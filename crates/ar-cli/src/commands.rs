@@ -75,7 +75,7 @@ pub enum Command {
     },
     /// Reproduce one of the article's figures (fig3, fig6, fig7) or the dynamics figure, theory overlaid.
     Figure {
-        /// `fig3`, `fig6`, `fig7`, `dynamics` or `dynamics-train`.
+        /// `fig3`, `fig6`, `fig7`, `dynamics`, `dynamics-train`, `morphogen`, `periodic`, `tasep` or `shock`.
         name: String,
         /// Output folder (default `out/NAME`).
         #[arg(long)]
@@ -216,8 +216,13 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let signals =
                 run::Signals::install().context("installing the SIGINT/SIGTERM handlers")?;
             let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-            let res = match run::run_with(&sys, &opt, Some(ck), Some(signals.flag.clone()))? {
-                Outcome::Done(res) => res,
+            let (res, measures) = match run::run_with(
+                &sys,
+                &opt,
+                Some(ck),
+                Some(signals.flag.clone()),
+            )? {
+                Outcome::Done(res, measures) => (res, measures),
                 Outcome::Interrupted => {
                     eprintln!(
                         "arsim: interrupted; state saved in {}; continue with `arsim run --resume {}`",
@@ -228,7 +233,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     std::process::exit(signals.exit_code());
                 }
             };
-            let files = run_files(&cfg, &sys, &opt, &res, &th)?;
+            let files = run_files(&cfg, &sys, &opt, &res, &th, &measures)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -256,7 +261,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let cfg = &shard.config;
             let opt = Meta::of_shard(&shard).options(&sys, 1);
             let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-            let files = run_files(cfg, &sys, &opt, &shard.result, &th)?;
+            let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -640,6 +645,16 @@ pub fn check_numbers(sys: &System) -> CheckNumbers {
             expected_walkers: None,
             expected_jumps: Some(t.dt / t.tau * 0.5 * (t.left.passengers + t.right.passengers)),
         },
+        System::Exclusion(e) => CheckNumbers {
+            dx: e.dx(),
+            dt: e.dt,
+            continuum_dt: e.dt,
+            dt_max: e.dt_max(),
+            lambda: e.lambda(),
+            continuum_lambda: Some(e.lambda()),
+            expected_walkers: Some([e.left_density * e.dx(), e.right_density * e.dx()]),
+            expected_jumps: None,
+        },
     }
 }
 
@@ -697,6 +712,7 @@ pub fn check_text(sys: &System) -> String {
                 n.expected_jumps.unwrap_or(f64::NAN)
             );
         }
+        System::Exclusion(e) => s += &crate::exclusion::check_lines(e),
     }
     s += &format!(
         "methods    particle {:?}, continuum {:?}, scheme {:?}\n",
@@ -874,6 +890,7 @@ fn run_files(
     opt: &Plan,
     res: &RunResult,
     th: &Result<Moments, TheoryError>,
+    measures: &run::Measures,
 ) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
@@ -904,7 +921,8 @@ fn run_files(
         }
     }
     let agreement = agreement(&drows, vrows.as_deref(), res.density.batches().len());
-    let summary = run_summary(cfg, sys, opt, res, th, agreement);
+    let mut summary = run_summary(cfg, sys, opt, res, th, agreement);
+    crate::exclusion::outputs(&mut f, &mut summary, sys, measures, t);
     f.text(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",

@@ -66,6 +66,8 @@ fn state_bytes(sys: &System) -> f64 {
             let cells = d.layout.particle_cells.len() as f64;
             base + 2.0 * F64 * max_density(d) * d.grid.dx() * cells * 1.2
         }
+        // A byte per site and a few per-site event tables.
+        System::Exclusion(e) => base + 4.0 * F64 * (e.cells * e.sites_per_cell) as f64,
         _ => base,
     }
 }
@@ -84,6 +86,9 @@ pub fn theory_bytes(sys: &System, lags: usize) -> f64 {
     let n = match sys {
         System::Diffusion(_) => m + 6.0,
         System::Train(_) => 2.0 * m + 4.0,
+        // The cell covariance (the hybrid's closed moment equation is capped at 3000
+        // unknowns by the theory itself).
+        System::Exclusion(_) => m + 6.0,
     };
     F64 * (12.0 * n * n + 2.0 * lags as f64 * m * m)
 }
@@ -156,7 +161,7 @@ pub fn check_counts(sys: &System) -> Result<(), ConfigError> {
             }
             Ok(())
         }
-        System::Diffusion(_) => Ok(()),
+        System::Diffusion(_) | System::Exclusion(_) => Ok(()),
     }
 }
 
