@@ -4,42 +4,12 @@
 //! with every step sampled against almost none (the difference is the per-sample cost of
 //! the default observers at `M = 100`).
 
-use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
-use ar_core::{seed, Fill, Grid, ParticleMethod};
+use ar_benches::small_hybrid as system;
+use ar_core::ParticleMethod;
 use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
 use ar_driver::{Driver, Plan};
-use ar_particles::{GaussianWalkers, WalkerParams};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
-
-/// Walkers per cell at the reservoir density.
-const PER_CELL: f64 = 14.0;
-
-fn system() -> DiffusionSystem {
-    let grid = Grid::new(100, 1.0).unwrap();
-    let rho = PER_CELL / grid.dx();
-    DiffusionSystem {
-        grid,
-        diffusion: 1.0,
-        left_density: rho,
-        right_density: rho,
-        dt: 0.025 * grid.dx() * grid.dx(),
-        layout: Layout {
-            particle: ParticleKind::GaussianWalkers,
-            continuum: ContinuumKind::Stochastic,
-            scheme: Scheme::Explicit,
-            particle_cells: 0..22,
-            noisy_faces: None,
-            handshake: Fill::Poisson,
-            reservoir: Fill::Poisson,
-            coupling: Coupling::ParticlesFirst,
-            substeps: 1,
-        },
-        boundaries: Default::default(),
-        initial_density: None,
-        reactions: Default::default(),
-    }
-}
 
 fn hybrid_step(c: &mut Criterion) {
     let sys = system();
@@ -58,23 +28,7 @@ fn hybrid_step(c: &mut Criterion) {
 }
 
 fn walker_step(c: &mut Criterion) {
-    let cells = 22;
-    let dx = 0.01;
-    let p = WalkerParams {
-        cells,
-        dx,
-        diffusion: 1.0,
-        dt: 0.025 * dx * dx,
-        left_fill: Fill::Poisson,
-        right_fill: Fill::Poisson,
-        ..WalkerParams::default()
-    };
-    let rho = PER_CELL / dx;
-    let mut rng = seed::stream(1, 0, seed::Component::Particles);
-    let mut w = GaussianWalkers::new(p, &vec![rho; cells], Fill::Poisson, &mut rng).unwrap();
-    for _ in 0..20_000 {
-        w.step(rho, rho, &mut rng);
-    }
+    let (mut w, rho, mut rng) = ar_benches::small_walkers();
     let mut g = c.benchmark_group("gaussian_walkers_step_small");
     g.throughput(Throughput::Elements(w.total()));
     g.bench_function(format!("{}", w.total()), |b| {

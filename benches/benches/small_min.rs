@@ -5,43 +5,15 @@
 //! `cargo bench -p ar-benches --bench small_min`. The mean-based criterion benches of the
 //! same kernels are in `small.rs`.
 
+use ar_benches::small_hybrid as system;
 use ar_core::stats::CovarianceStats;
-use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
-use ar_core::{seed, Fill, Grid, ParticleMethod};
+use ar_core::ParticleMethod;
 use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
-use ar_particles::{GaussianWalkers, WalkerParams};
 use std::hint::black_box;
 use std::time::Instant;
 
-const PER_CELL: f64 = 14.0;
 const BURSTS: usize = 3000;
 const BURST: usize = 400;
-
-fn system() -> DiffusionSystem {
-    let grid = Grid::new(100, 1.0).unwrap();
-    let rho = PER_CELL / grid.dx();
-    DiffusionSystem {
-        grid,
-        diffusion: 1.0,
-        left_density: rho,
-        right_density: rho,
-        dt: 0.025 * grid.dx() * grid.dx(),
-        layout: Layout {
-            particle: ParticleKind::GaussianWalkers,
-            continuum: ContinuumKind::Stochastic,
-            scheme: Scheme::Explicit,
-            particle_cells: 0..22,
-            noisy_faces: None,
-            handshake: Fill::Poisson,
-            reservoir: Fill::Poisson,
-            coupling: Coupling::ParticlesFirst,
-            substeps: 1,
-        },
-        boundaries: Default::default(),
-        initial_density: None,
-        reactions: Default::default(),
-    }
-}
 
 /// The fastest of `BURSTS` bursts of `BURST` calls of `f`, in ns per call, and the median.
 fn min_of_bursts(mut f: impl FnMut()) -> (f64, f64) {
@@ -93,22 +65,7 @@ fn main() {
         }),
     );
 
-    let (cells, dx) = (22, 0.01);
-    let p = WalkerParams {
-        cells,
-        dx,
-        diffusion: 1.0,
-        dt: 0.025 * dx * dx,
-        left_fill: Fill::Poisson,
-        right_fill: Fill::Poisson,
-        ..WalkerParams::default()
-    };
-    let rho = PER_CELL / dx;
-    let mut rng = seed::stream(1, 0, seed::Component::Particles);
-    let mut w = GaussianWalkers::new(p, &vec![rho; cells], Fill::Poisson, &mut rng).unwrap();
-    for _ in 0..20_000 {
-        w.step(rho, rho, &mut rng);
-    }
+    let (mut w, rho, mut rng) = ar_benches::small_walkers();
     let n = w.total();
     let (min, med) = min_of_bursts(|| {
         black_box(w.step(rho, rho, &mut rng));

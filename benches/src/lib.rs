@@ -1,1 +1,61 @@
 //! criterion benches live in benches/.
+
+use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
+use ar_core::{Fill, Grid};
+
+/// Walkers per cell at the reservoir density of [`small_hybrid`].
+pub const PER_CELL: f64 = 14.0;
+
+/// The small hybrid of `configs/perf/small-hybrid.toml`: 100 cells, Gaussian walkers in
+/// cells 1..22 at [`PER_CELL`] per cell (about 310 walkers), a stochastic explicit continuum
+/// beyond, `lambda = 0.025`.
+pub fn small_hybrid() -> DiffusionSystem {
+    let grid = Grid::new(100, 1.0).unwrap();
+    let rho = PER_CELL / grid.dx();
+    DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: rho,
+        right_density: rho,
+        dt: 0.025 * grid.dx() * grid.dx(),
+        layout: Layout {
+            particle: ParticleKind::GaussianWalkers,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..22,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
+    }
+}
+
+/// The particle block of [`small_hybrid`] alone (22 cells of `dx = 0.01`, both ends
+/// reservoirs at the hybrid's density), relaxed for 20 000 steps: the walkers, that
+/// density, and their generator.
+pub fn small_walkers() -> (ar_particles::GaussianWalkers, f64, ar_core::seed::SimRng) {
+    use ar_core::ParticleMethod;
+    let (cells, dx) = (22, 0.01);
+    let p = ar_particles::WalkerParams {
+        cells,
+        dx,
+        diffusion: 1.0,
+        dt: 0.025 * dx * dx,
+        left_fill: Fill::Poisson,
+        right_fill: Fill::Poisson,
+        ..ar_particles::WalkerParams::default()
+    };
+    let rho = PER_CELL / dx;
+    let mut rng = ar_core::seed::stream(1, 0, ar_core::seed::Component::Particles);
+    let mut w = ar_particles::GaussianWalkers::new(p, &vec![rho; cells], Fill::Poisson, &mut rng)
+        .expect("valid walkers");
+    for _ in 0..20_000 {
+        w.step(rho, rho, &mut rng);
+    }
+    (w, rho, rng)
+}
