@@ -34,14 +34,7 @@ impl Measured {
         }
         let (res, measures) =
             run::run_measured(&sys, &opt).with_context(|| format!("running {}", shipped.file))?;
-        println!(
-            "  {}: {} steps x {} replicas, {} samples, {:.1} s",
-            shipped.file,
-            opt.steps,
-            opt.replicas.end - opt.replicas.start,
-            res.density.count(),
-            res.wall_seconds
-        );
+        super::announce(shipped.file, &opt, &res);
         Ok(Self {
             shipped,
             sys,

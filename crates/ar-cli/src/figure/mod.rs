@@ -132,14 +132,7 @@ impl Shipped {
         let (cfg, sys) = self.load()?;
         let opt = self.options(&cfg, &sys, quick);
         let res = run::run(&sys, &opt).with_context(|| format!("running {}", self.file))?;
-        println!(
-            "  {}: {} steps x {} replicas, {} samples, {:.1} s",
-            self.file,
-            opt.steps,
-            opt.replicas.end - opt.replicas.start,
-            res.density.count(),
-            res.wall_seconds
-        );
+        announce(self.file, &opt, &res);
         Ok(Ran {
             shipped: *self,
             cfg,
@@ -229,4 +222,15 @@ pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The line a figure prints for each of its runs.
+pub(crate) fn announce(file: &str, opt: &ar_driver::Plan, res: &run::RunResult) {
+    println!(
+        "  {file}: {} steps x {} replicas, {} samples, {:.1} s",
+        opt.steps,
+        opt.replicas.end - opt.replicas.start,
+        res.density.count(),
+        res.wall_seconds
+    );
 }
