@@ -417,7 +417,7 @@ pub fn command(
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(ConfigError(format!("--tolerance {tolerance} must be positive")).into());
     }
-    let (cfg, _) = crate::commands::load(config)?;
+    let (cfg, _) = crate::plan::load(config)?;
     let vary = if vary.is_empty() {
         default_vary()
     } else {

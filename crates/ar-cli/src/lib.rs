@@ -28,7 +28,7 @@
 //! "#;
 //! let cfg = ar_cli::config::parse(text).unwrap();
 //! let sys = cfg.resolve().unwrap();
-//! assert!(ar_cli::commands::check_text(&sys).contains("lambda     0.025"));
+//! assert!(ar_cli::commands::check::check_text(&sys).contains("lambda     0.025"));
 //! // A step above the stability bound is refused with one line naming the key.
 //! let bad = ar_cli::config::parse(&text.replace("0.05", "2.0")).unwrap().resolve();
 //! assert!(bad.unwrap_err().to_string().contains("time.dt"));
@@ -36,13 +36,18 @@
 #![deny(missing_docs)]
 
 pub mod advise;
+pub mod checkpoint;
+pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod exclusion;
 pub mod figure;
 pub mod limits;
 pub mod output;
+pub mod plan;
 pub mod plot;
+pub mod results;
 pub mod run;
 pub mod run_dir;
+pub mod shard;
 pub mod theory;

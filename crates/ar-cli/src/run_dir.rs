@@ -16,21 +16,21 @@
 //!   folder, then renames the files into the run folder, `summary.json` last (a folder with
 //!   a `summary.json` holds a complete set); a failure removes the staging folder and any
 //!   file already moved in.
-//! - **Identity.** A checkpoint's [`run_id`] is an FNV-1a 64-bit hash of the canonical JSON
-//!   of (format, config, seed, replicas, steps); it is stored in `meta.json` and in every
-//!   replica state, so an edited `meta.json` or a state of another run is refused before
-//!   anything runs. A shard carries a digest of its own contents and is checked against the
+//! - **Identity.** A checkpoint's run identifier ([`crate::checkpoint::run_id`]) is an
+//!   FNV-1a 64-bit hash ([`fnv1a`]) of the canonical JSON of (format, config, seed,
+//!   replicas, steps); it is stored in `meta.json` and in every replica state, so an edited
+//!   `meta.json` or a state of another run is refused before anything runs. A shard
+//!   ([`crate::shard`]) carries a digest of its own contents and is checked against the
 //!   replica count its statistics hold. The hashes detect edits and mix-ups, not forgery.
 //!
 //! For tests, `ARSIM_FAIL_WRITE_AFTER=N` makes [`RunDir::publish`] fail with an I/O error
 //! after writing `N` result files into the staging folder. It is compiled into every build
 //! because the command-line tests run the release binary; it can only make a run fail.
 
-use crate::commands::{Meta, Shard, CHECKPOINT, CHECKPOINT_FORMAT};
-use crate::config::{Config, ConfigError};
+use crate::checkpoint::CHECKPOINT;
+use crate::config::ConfigError;
 use crate::output::Files;
 use anyhow::Context;
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// The lock file inside a run folder; it holds the owner's pid.
@@ -40,9 +40,6 @@ pub const LOCK: &str = ".arsim.lock";
 /// moved in.
 pub const STAGING: &str = ".staging-";
 
-/// Format of `shard.json`: 1 adds the digest and this field.
-pub const SHARD_FORMAT: u32 = 1;
-
 /// FNV-1a, 64 bits, as 16 hex digits: stable across platforms and releases.
 pub fn fnv1a(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -51,27 +48,6 @@ pub fn fnv1a(bytes: &[u8]) -> String {
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     format!("{h:016x}")
-}
-
-/// The identifier of a run: [`fnv1a`] of the canonical JSON (sorted keys) of its checkpoint
-/// format, config, seed, replica range and steps.
-pub fn run_id(format: u32, config: &Config, seed: u64, replicas: [u64; 2], steps: u64) -> String {
-    let canon = json!({
-        "format": format,
-        "config": config,
-        "seed": seed,
-        "replicas": replicas,
-        "steps": steps,
-    });
-    fn1(&canon)
-}
-
-fn fn1(v: &serde_json::Value) -> String {
-    fnv1a(
-        serde_json::to_string(v)
-            .expect("a JSON value serializes")
-            .as_bytes(),
-    )
 }
 
 /// How a folder is claimed.
@@ -339,7 +315,7 @@ fn alive(pid: u32) -> bool {
     }
 }
 
-fn file_name(p: &Path) -> String {
+pub(crate) fn file_name(p: &Path) -> String {
     p.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default()
@@ -391,232 +367,6 @@ fn run_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     }
     out.sort();
     Ok(out)
-}
-
-/// Check that `meta` is what its run started with: its `run_id` matches its fields.
-///
-/// # Errors
-/// [`ConfigError`] naming the folder when the identifier does not match (an edited
-/// `meta.json`).
-pub fn verify_meta(meta: &Meta, dir: &Path) -> Result<(), ConfigError> {
-    let id = run_id(
-        meta.format,
-        &meta.config,
-        meta.seed,
-        meta.replicas,
-        meta.steps,
-    );
-    if meta.run_id != id {
-        return Err(ConfigError(format!(
-            "--resume {}: checkpoint/meta.json was changed after the run started (its config, seed, replicas or steps do not match run_id {:?}); start the run again",
-            dir.display(),
-            meta.run_id
-        )));
-    }
-    if meta.replicas[0] >= meta.replicas[1] {
-        return Err(ConfigError(format!(
-            "--resume {}: checkpoint/meta.json: replicas {}..{} is empty",
-            dir.display(),
-            meta.replicas[0],
-            meta.replicas[1]
-        )));
-    }
-    Ok(())
-}
-
-/// The fields of a replica state file that say whose it is.
-#[derive(serde::Deserialize)]
-struct StateHead {
-    replica: u64,
-    #[serde(default)]
-    run: String,
-}
-
-/// Check every replica state in `dir/checkpoint` against `meta`: the file name, the
-/// replica it holds and its run identifier, before anything runs.
-///
-/// # Errors
-/// [`ConfigError`] naming the first file that is damaged, outside the replica range or of
-/// another run.
-pub fn verify_states(meta: &Meta, dir: &Path) -> anyhow::Result<()> {
-    let ck = dir.join(CHECKPOINT);
-    let range = meta.replicas[0]..meta.replicas[1];
-    for e in std::fs::read_dir(&ck).with_context(|| format!("reading {}", ck.display()))? {
-        let p = e?.path();
-        let n = file_name(&p);
-        let Some(r) = n
-            .strip_prefix("replica-")
-            .and_then(|s| s.strip_suffix(".json"))
-        else {
-            continue;
-        };
-        let bad = |why: String| -> anyhow::Error {
-            ConfigError(format!(
-                "--resume {}: {}: {why}; refusing to resume",
-                dir.display(),
-                p.display()
-            ))
-            .into()
-        };
-        let text =
-            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-        let head: StateHead =
-            serde_json::from_str(&text).map_err(|e| bad(format!("damaged replica state ({e})")))?;
-        if r.parse::<u64>().ok() != Some(head.replica) {
-            return Err(bad(format!("holds replica {}", head.replica)));
-        }
-        if !range.contains(&head.replica) {
-            return Err(bad(format!(
-                "replica {} is outside the run's replicas {}..{}",
-                head.replica, range.start, range.end
-            )));
-        }
-        if head.run != meta.run_id {
-            return Err(bad(format!(
-                "saved by run {:?}, not by this run {:?}",
-                head.run, meta.run_id
-            )));
-        }
-    }
-    Ok(())
-}
-
-impl Shard {
-    /// The digest of the shard's contents (the shard with an empty digest).
-    fn content_digest(&self) -> String {
-        let mut s = self.clone();
-        s.digest = String::new();
-        fnv1a(
-            serde_json::to_string(&s)
-                .expect("a shard serializes")
-                .as_bytes(),
-        )
-    }
-
-    /// Set the format and the digest: call last, before writing.
-    pub fn seal(mut self) -> Self {
-        self.format = SHARD_FORMAT;
-        self.digest = self.content_digest();
-        self
-    }
-
-    /// Check a shard read from `path`: this arsim's version and format, its digest, and
-    /// a replica range that matches the replicas its statistics hold.
-    ///
-    /// # Errors
-    /// [`ConfigError`] naming the file and what does not match.
-    pub fn verify(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |why: String| {
-            ConfigError(format!(
-                "shard {}: {why}; refusing to merge",
-                path.display()
-            ))
-        };
-        let version = env!("CARGO_PKG_VERSION");
-        if self.format != SHARD_FORMAT || self.version != version {
-            return Err(bad(format!(
-                "written by arsim {} in shard format {}, this arsim {version} merges format {SHARD_FORMAT}",
-                self.version, self.format
-            )));
-        }
-        if self.digest != self.content_digest() {
-            return Err(bad(
-                "its contents do not match its digest (the file was edited)".into(),
-            ));
-        }
-        let [a, b] = self.replicas;
-        let held = self.result.balances.len() as u64;
-        if a >= b || b - a != held {
-            return Err(bad(format!(
-                "replicas {a}..{b} but its statistics hold {held} replicas"
-            )));
-        }
-        Ok(())
-    }
-
-    /// [`fnv1a`] of the statistics alone: equal for a copy of a shard under another name or
-    /// replica range.
-    pub fn result_digest(&self) -> String {
-        fnv1a(
-            serde_json::to_string(&self.result)
-                .expect("statistics serialize")
-                .as_bytes(),
-        )
-    }
-}
-
-/// Refuse `shard` (read from `dir`) when its statistics equal those of a shard read before:
-/// a copy under another name, perhaps with an edited replica range.
-///
-/// # Errors
-/// [`ConfigError`] naming both folders.
-pub fn refuse_copies(
-    before: &[(PathBuf, Shard)],
-    dir: &Path,
-    shard: &Shard,
-) -> Result<(), ConfigError> {
-    let d = shard.result_digest();
-    match before.iter().find(|(_, s)| s.result_digest() == d) {
-        Some((other, _)) => Err(ConfigError(format!(
-            "shards {} and {} hold the same statistics (one is a copy of the other): refusing to merge",
-            other.display(),
-            dir.display()
-        ))),
-        None => Ok(()),
-    }
-}
-
-/// `p` made absolute with its symbolic links resolved, also where `p` itself does not exist
-/// yet (its parent is resolved).
-fn canonical(p: &Path) -> PathBuf {
-    if let Ok(c) = p.canonicalize() {
-        return c;
-    }
-    let parent = match p.parent() {
-        Some(q) if !q.as_os_str().is_empty() => q.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    match (parent.canonicalize(), p.file_name()) {
-        (Ok(c), Some(n)) => c.join(n),
-        _ => p.to_path_buf(),
-    }
-}
-
-/// Check the folders of a merge before reading them: at least one shard, none given twice,
-/// and an output folder that is not one of them.
-///
-/// # Errors
-/// [`ConfigError`] naming the offending folder.
-pub fn check_merge_folders(shards: &[PathBuf], out: &Path) -> Result<(), ConfigError> {
-    if shards.is_empty() {
-        return Err(ConfigError(
-            "merge: no shard folders given: list at least one".into(),
-        ));
-    }
-    let out_c = canonical(out);
-    let mut seen: Vec<PathBuf> = Vec::new();
-    for s in shards {
-        let c = canonical(s);
-        if c == out_c {
-            return Err(ConfigError(format!(
-                "merge --out {} is one of the shards: write the merge into another folder",
-                out.display()
-            )));
-        }
-        if seen.contains(&c) {
-            return Err(ConfigError(format!(
-                "merge: shard {} is given twice",
-                s.display()
-            )));
-        }
-        seen.push(c);
-    }
-    Ok(())
-}
-
-/// The run identifier a fresh run's checkpoint records.
-pub fn fresh_run_id(config: &Config, seed: u64, replicas: [u64; 2], steps: u64) -> String {
-    run_id(CHECKPOINT_FORMAT, config, seed, replicas, steps)
 }
 
 #[cfg(test)]

@@ -214,6 +214,40 @@ fn run_writes_the_contract_files_and_balances_mass() {
     assert!(th.join("density_cov.npy").exists() && th.join("summary.json").exists());
 }
 
+/// Command-line mistakes (clap's usage errors) are one line naming what was wrong, exit 2;
+/// help and version still print in full, exit 0.
+#[test]
+fn usage_errors_are_one_line() {
+    for (args, names) in [
+        (&["run", "--bogus"][..], "--bogus"),
+        (&["figure", "fig4"][..], "fig4"),
+        (&["run", "x.toml", "--steps", "ten"][..], "ten"),
+        (&["frobnicate"][..], "frobnicate"),
+        (&["theory"][..], "CONFIG"),
+    ] {
+        let o = arsim(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+        assert!(err.starts_with("arsim: error: "), "{err}");
+        assert!(err.contains(names), "{args:?} names {names}: {err}");
+    }
+    for args in [
+        &["--help"][..],
+        &["--version"][..],
+        &["figure", "--help"][..],
+    ] {
+        let o = arsim(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}");
+        assert!(!o.stdout.is_empty(), "{args:?}");
+    }
+    let help = String::from_utf8_lossy(&arsim(&["figure", "--help"]).stdout).to_string();
+    assert!(
+        help.contains("dynamics-train") && help.contains("shock"),
+        "{help}"
+    );
+}
+
 #[test]
 fn check_prints_the_derived_numbers() {
     let tmp = tempfile::tempdir().unwrap();

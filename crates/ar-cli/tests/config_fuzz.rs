@@ -3,8 +3,8 @@
 //! flipping characters. Parsing, resolving and planning never panic, and every refusal is
 //! one line that names what it refuses.
 
-use ar_cli::commands::{run_plan, RunOverrides};
 use ar_cli::config;
+use ar_cli::plan::{run_plan, RunOverrides};
 use proptest::prelude::*;
 
 const BASE: &str = r#"[grid]

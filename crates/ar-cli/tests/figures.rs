@@ -1,6 +1,7 @@
 //! Plots of run folders and the shipped figure configs.
 
-use ar_cli::commands::{dispatch, Cli};
+use ar_cli::cli::Cli;
+use ar_cli::commands::dispatch;
 use ar_cli::figure;
 use ar_cli::plot::plot_run;
 use clap::Parser;
@@ -146,8 +147,13 @@ fn shipped_figure_configs_match_the_files_and_resolve() {
 fn unknown_figure_is_refused_before_anything_is_written() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("figs");
-    let e = figure::figure("fig4", &out, true).unwrap_err();
+    let e = "fig4".parse::<figure::Figure>().unwrap_err();
     assert!(format!("{e}").contains("fig3, fig6, fig7"), "{e}");
+    // On the command line clap refuses it before anything runs.
+    let e = Cli::try_parse_from(["arsim", "figure", "fig4"])
+        .map(|_| ())
+        .unwrap_err();
+    assert_eq!(e.kind(), clap::error::ErrorKind::InvalidValue, "{e}");
     assert!(!out.exists());
 }
 
@@ -156,7 +162,7 @@ fn unknown_figure_is_refused_before_anything_is_written() {
 fn quick_exclusion_figures() {
     let tmp = tempfile::tempdir().unwrap();
     for name in ["tasep", "shock"] {
-        figure::figure(name, tmp.path(), true).expect("figure");
+        figure::figure(name.parse().unwrap(), tmp.path(), true).expect("figure");
         assert_picture(tmp.path(), name);
         for ext in ["csv", "svg"] {
             assert!(
@@ -184,7 +190,7 @@ fn quick_figures() {
     let which = std::env::var("ARSIM_FIGURES").unwrap_or_else(|_| "fig3,fig6,fig7,dynamics".into());
     let full = std::env::var_os("ARSIM_FIGURE_FULL").is_some();
     for name in which.split(',') {
-        figure::figure(name, &out, !full).expect("figure");
+        figure::figure(name.parse().unwrap(), &out, !full).expect("figure");
         match name {
             "fig3" => {
                 assert_picture(&out, "fig3_lattice");

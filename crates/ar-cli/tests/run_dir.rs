@@ -292,8 +292,8 @@ fn an_edited_checkpoint_is_refused() {
     // The identifier recomputed for the edited seed: the replica states say otherwise.
     edit(&|v| {
         v["seed"] = 6.into();
-        let m: ar_cli::commands::Meta = serde_json::from_value(v.clone()).unwrap();
-        v["run_id"] = ar_cli::run_dir::fresh_run_id(&m.config, 6, m.replicas, m.steps).into();
+        let m: ar_cli::checkpoint::Meta = serde_json::from_value(v.clone()).unwrap();
+        v["run_id"] = ar_cli::checkpoint::fresh_run_id(&m.config, 6, m.replicas, m.steps).into();
     });
     refused(&["run", "--resume", s(&b)], "saved by run");
     // A replica state outside the range.
@@ -304,9 +304,9 @@ fn an_edited_checkpoint_is_refused() {
     assert!(!b.join("summary.json").exists(), "nothing written");
 }
 
-fn edit_shard(dir: &Path, f: impl FnOnce(&mut ar_cli::commands::Shard)) {
+fn edit_shard(dir: &Path, f: impl FnOnce(&mut ar_cli::shard::Shard)) {
     let p = dir.join("shard.json");
-    let mut sh: ar_cli::commands::Shard =
+    let mut sh: ar_cli::shard::Shard =
         serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
     f(&mut sh);
     std::fs::write(&p, serde_json::to_string(&sh.seal()).unwrap()).unwrap();

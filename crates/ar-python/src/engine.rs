@@ -6,11 +6,15 @@
 //! checks, the run driver (`ar_driver`, as `arsim run` uses it), the exact theory, the rows of `density.csv`, the summary and
 //! the shard merge. Nothing here touches Python.
 
-use ar_cli::commands::{self, CheckNumbers, Meta, RunOverrides};
+use ar_cli::checkpoint::Meta;
+use ar_cli::commands::check::{self, CheckNumbers};
+use ar_cli::commands::theory::{theory_rows, theory_summary};
 use ar_cli::config::{self, Config, ConfigError, System};
 use ar_cli::output::Row;
+use ar_cli::plan::{self, RunOverrides};
 use ar_cli::run::{self, RunResult};
 use ar_cli::theory::{self, Moments};
+use ar_cli::{results, shard};
 use ar_driver::{Driver, Outcome, Plan};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -34,7 +38,7 @@ pub enum Source {
 /// config.
 pub fn load(src: &Source) -> Result<(Config, System), ConfigError> {
     match src {
-        Source::Path(p) => commands::load(p),
+        Source::Path(p) => plan::load(p),
         Source::Json(text) => load_text(&json_to_toml(text)?),
         Source::Toml(text) => load_text(text),
     }
@@ -81,11 +85,11 @@ pub struct Check {
 /// As [`load`].
 pub fn check(src: &Source) -> Result<Check, ConfigError> {
     let (cfg, sys) = load(src)?;
-    commands::check_runnable(&cfg, &sys)?;
+    plan::check_runnable(&cfg, &sys)?;
     let r = &sys.layout().particle_cells;
     Ok(Check {
-        text: commands::check_text(&sys),
-        numbers: commands::check_numbers(&sys),
+        text: check::check_text(&sys),
+        numbers: check::check_numbers(&sys),
         system: serde_json::to_string(&sys).expect("a system serializes"),
         particle_cells: (!r.is_empty()).then(|| [r.start + 1, r.end]),
         cells: sys.cells(),
@@ -109,10 +113,10 @@ impl Job {
     /// The run `arsim run CONFIG` with these command-line overrides would do.
     ///
     /// # Errors
-    /// As [`load`] and [`commands::run_plan`].
+    /// As [`load`] and [`plan::run_plan`].
     pub fn new(src: &Source, over: &RunOverrides) -> Result<Self, ConfigError> {
         let (cfg, sys) = load(src)?;
-        let opt = commands::run_plan(&cfg, &sys, over)?;
+        let opt = plan::run_plan(&cfg, &sys, over)?;
         Ok(Self { cfg, sys, opt })
     }
 
@@ -146,21 +150,21 @@ impl Job {
 
     /// The serialized shard of a finished run: the bytes of the CLI's `shard.json`.
     pub fn shard(&self, res: &RunResult) -> Vec<u8> {
-        serde_json::to_vec(&commands::shard(&self.cfg, &self.opt, res)).expect("a shard serializes")
+        serde_json::to_vec(&shard::shard(&self.cfg, &self.opt, res)).expect("a shard serializes")
     }
 
     /// Everything the run's output files hold, as arrays, with the theory where it exists.
     pub fn outputs(&self, res: &RunResult) -> Outputs {
         let th = theory::exact(&self.sys, &self.opt.lags);
         let t = th.as_ref().ok();
-        let (drows, vrows) = commands::profile_rows(res, t);
-        let summary = commands::run_summary(
+        let (drows, vrows) = results::profile_rows(res, t);
+        let summary = results::run_summary(
             &self.cfg,
             &self.sys,
             &self.opt,
             res,
             &th,
-            commands::agreement(&drows, vrows.as_deref(), res.density.batches().len()),
+            results::agreement(&drows, vrows.as_deref(), res.density.batches().len()),
         );
         let (dlag, vlag) = match &res.lagged {
             Some((d, v)) => (
@@ -172,7 +176,7 @@ impl Job {
         };
         let density = Profile::measured(
             &drows,
-            commands::cov_of(&res.density),
+            results::cov_of(&res.density),
             t.map(|t| t.cov.clone()),
             dlag,
             t.map(|t| t.lags.iter().map(|l| l.density.clone()).collect()),
@@ -180,7 +184,7 @@ impl Job {
         let velocity = match (&res.velocity, &vrows) {
             (Some(v), Some(rows)) => Some(Profile::measured(
                 rows,
-                commands::cov_of(v),
+                results::cov_of(v),
                 t.and_then(|t| t.velocity.as_ref().map(|v| v.cov.clone())),
                 vlag.unwrap_or_default(),
                 t.and_then(|t| t.lags.iter().map(|l| l.velocity.clone()).collect()),
@@ -188,8 +192,8 @@ impl Job {
             _ => None,
         };
         Outputs {
-            x: commands::centres(&self.sys),
-            region: commands::regions(&self.sys),
+            x: results::centres(&self.sys),
+            region: results::regions(&self.sys),
             lags: self.opt.lags.clone(),
             density,
             velocity,
@@ -214,11 +218,11 @@ pub fn merge(blobs: &[Vec<u8>]) -> Result<(Job, RunResult), ConfigError> {
         let text = std::str::from_utf8(b).map_err(|e| {
             ConfigError(format!("shard {} is not a shard file: {e}", name.display()))
         })?;
-        let s = commands::parse_shard(Path::new(&name), text)?;
-        ar_cli::run_dir::refuse_copies(&shards, &name, &s)?;
+        let s = shard::parse_shard(Path::new(&name), text)?;
+        shard::refuse_copies(&shards, &name, &s)?;
         shards.push((name, s));
     }
-    let (shard, sys) = commands::merge_shard_set(shards)?;
+    let (shard, sys) = shard::merge_shard_set(shards)?;
     let opt = Meta::of_shard(&shard).options(&sys, 1);
     let job = Job {
         cfg: shard.config,
@@ -238,24 +242,24 @@ pub fn theory(src: &Source) -> Result<Outputs, ConfigError> {
         .map_err(|r| ConfigError(format!("no exact theory for this config: {r}")))?;
     let m = sys.cells();
     let density = Profile::theory(
-        &commands::theory_rows(m, &th.mean, &th.cov),
+        &theory_rows(m, &th.mean, &th.cov),
         th.cov.clone(),
         th.lags.iter().map(|l| l.density.clone()).collect(),
     );
     let velocity = th.velocity.as_ref().map(|v| {
         Profile::theory(
-            &commands::theory_rows(m, &v.mean, &v.cov),
+            &theory_rows(m, &v.mean, &v.cov),
             v.cov.clone(),
             th.lags.iter().filter_map(|l| l.velocity.clone()).collect(),
         )
     });
     Ok(Outputs {
-        x: commands::centres(&sys),
-        region: commands::regions(&sys),
+        x: results::centres(&sys),
+        region: results::regions(&sys),
         lags: th.lags.iter().map(|l| l.k).collect(),
         density,
         velocity,
-        summary: commands::theory_summary(&cfg, &sys, &th).to_string(),
+        summary: theory_summary(&cfg, &sys, &th).to_string(),
     })
 }
 

@@ -16,8 +16,8 @@
 
 pub mod engine;
 
-use ar_cli::commands::{self, RunOverrides};
 use ar_cli::config::ConfigError;
+use ar_cli::plan::{self, RunOverrides};
 use engine::{Job, Outputs, Profile, Source};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
@@ -131,7 +131,7 @@ fn overrides(
         seed,
         steps,
         replicas: replicas
-            .map(commands::parse_replicas)
+            .map(plan::parse_replicas)
             .transpose()
             .map_err(value_error)?,
         threads,

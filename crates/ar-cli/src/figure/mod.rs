@@ -41,18 +41,70 @@ use anyhow::Context;
 use ar_driver::Plan;
 use std::path::Path;
 
-/// The figures [`figure`] knows.
-pub const NAMES: [&str; 9] = [
-    "fig3",
-    "fig6",
-    "fig7",
-    "dynamics",
-    "dynamics-train",
-    "morphogen",
-    "periodic",
-    "tasep",
-    "shock",
-];
+/// The figures [`figure`] draws; on the command line by their kebab-case names (`fig3`,
+/// `dynamics-train`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Figure {
+    /// The article's Figure 3: density variance of the open equilibrium system.
+    Fig3,
+    /// The article's Figure 6: train velocity correlations, stochastic hybrid.
+    Fig6,
+    /// The article's Figure 7: train velocity correlations, deterministic hybrid.
+    Fig7,
+    /// Two-time density correlations against `A^k C`.
+    Dynamics,
+    /// Two-time velocity correlations of the train model.
+    DynamicsTrain,
+    /// A source reservoir, a wall and degradation.
+    Morphogen,
+    /// A particle patch in a periodic domain.
+    Periodic,
+    /// The open TASEP's profile and current against the exact DEHP solution.
+    Tasep,
+    /// An ASEP shock's position variance against `D_s t`.
+    Shock,
+}
+
+impl Figure {
+    /// The name on the command line and in the output's file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Figure::Fig3 => "fig3",
+            Figure::Fig6 => "fig6",
+            Figure::Fig7 => "fig7",
+            Figure::Dynamics => "dynamics",
+            Figure::DynamicsTrain => "dynamics-train",
+            Figure::Morphogen => "morphogen",
+            Figure::Periodic => "periodic",
+            Figure::Tasep => "tasep",
+            Figure::Shock => "shock",
+        }
+    }
+
+    /// Every figure, in the order of `arsim figure --help`.
+    pub fn all() -> &'static [Figure] {
+        use clap::ValueEnum;
+        Figure::value_variants()
+    }
+}
+
+impl std::str::FromStr for Figure {
+    type Err = ConfigError;
+
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        Figure::all()
+            .iter()
+            .copied()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Figure::all().iter().map(|f| f.name()).collect();
+                ConfigError(format!(
+                    "unknown figure {s:?}: expected one of {}",
+                    names.join(", ")
+                ))
+            })
+    }
+}
 
 /// A shipped config: its file name under `configs/figures/`, its text (embedded at build
 /// time) and the measured steps of the `--quick` variant.
@@ -192,29 +244,22 @@ impl Ran {
 ///   [`tasep`] and [`shock`].
 ///
 /// # Errors
-/// An unknown name is a [`ConfigError`] (exit code 2) that lists the known ones, raised
-/// before anything runs or is written; otherwise a run or write failure.
-pub fn figure(name: &str, out: &Path, quick: bool) -> anyhow::Result<()> {
-    if !NAMES.contains(&name) {
-        return Err(ConfigError(format!(
-            "unknown figure {name:?}: expected one of {}",
-            NAMES.join(", ")
-        ))
-        .into());
-    }
+/// A run or write failure (an unknown name is refused earlier, by clap or by
+/// [`Figure`]'s `FromStr`, with a [`ConfigError`] that lists the known ones).
+pub fn figure(which: Figure, out: &Path, quick: bool) -> anyhow::Result<()> {
+    let name = which.name();
     let start = std::time::Instant::now();
     println!("{name}: {} variant", if quick { "quick" } else { "full" });
-    match name {
-        "fig3" => fig3::fig3(out, quick)?,
-        "fig6" => train::fig6(out, quick)?,
-        "fig7" => train::fig7(out, quick)?,
-        "dynamics" => dynamics::dynamics(out, quick)?,
-        "dynamics-train" => dynamics_train::dynamics_train(out, quick)?,
-        "morphogen" => morphogen::morphogen(out, quick)?,
-        "periodic" => periodic::periodic(out, quick)?,
-        "tasep" => tasep::tasep(out, quick)?,
-        "shock" => shock::shock(out, quick)?,
-        _ => unreachable!("checked above"),
+    match which {
+        Figure::Fig3 => fig3::fig3(out, quick)?,
+        Figure::Fig6 => train::fig6(out, quick)?,
+        Figure::Fig7 => train::fig7(out, quick)?,
+        Figure::Dynamics => dynamics::dynamics(out, quick)?,
+        Figure::DynamicsTrain => dynamics_train::dynamics_train(out, quick)?,
+        Figure::Morphogen => morphogen::morphogen(out, quick)?,
+        Figure::Periodic => periodic::periodic(out, quick)?,
+        Figure::Tasep => tasep::tasep(out, quick)?,
+        Figure::Shock => shock::shock(out, quick)?,
     }
     println!(
         "{name}: written to {} in {:.1} s",
