@@ -8,7 +8,7 @@
 //! the slowest mode, so neighbouring segments are nearly independent.
 
 use ar_core::system::{ContinuumKind as C, ParticleKind as P, Scheme};
-use ar_driver::Spectrum;
+use ar_driver::SpectrumLayout;
 use ar_validation::*;
 
 const MODES: [usize; 3] = [1, 3, 10];
@@ -23,7 +23,7 @@ fn check(name: &str, continuum: C, seed: u64, steps: u64) {
         .with_burn_in(20_000)
         .with_steps(steps)
         .with_sample_every(1000)
-        .with_spectrum(Some(Spectrum {
+        .with_spectrum(Some(SpectrumLayout {
             modes: MODES.to_vec(),
             frequencies: FREQS.to_vec(),
             segment: SEG,

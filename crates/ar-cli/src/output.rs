@@ -59,15 +59,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 }
 
 /// One row of a profile file (`density.csv`, `velocity.csv`).
-#[derive(Debug, Clone, Copy)]
-pub struct Row {
-    /// Mean and its error (`NaN` error for theory files).
-    pub mean: (f64, f64),
-    /// Variance and its error.
-    pub var: (f64, f64),
-    /// Theory mean and variance, when the system has exact theory.
-    pub theory: Option<(f64, f64)>,
-}
+pub use ar_driver::health::Row;
 
 fn num(x: f64) -> String {
     if x.is_finite() {

@@ -7,7 +7,7 @@ use crate::run::{self, RunResult};
 use crate::shard::shard;
 use crate::theory::{self, Moments, TheoryError};
 use ar_coupling::MassBalance;
-use ar_driver::{Plan, Spectrum};
+use ar_driver::{Plan, SpectrumLayout};
 use serde_json::json;
 use std::path::Path;
 
@@ -31,50 +31,15 @@ pub fn centres(sys: &System) -> Vec<f64> {
     (0..sys.cells()).map(|i| (i as f64 + 0.5) * dx).collect()
 }
 
-/// The rows of a run's profile file: per cell the mean and variance with their batch-means
-/// errors (`NaN` with fewer than two batches) and, given the theory's mean and row-major
-/// covariance, the theory mean and variance.
-pub fn rows_from_stats(
-    stats: &ar_core::stats::CovarianceStats,
-    theory: Option<(&[f64], &[f64])>,
-) -> Vec<Row> {
-    let m = stats.dim();
-    let total = stats.total();
-    (0..m)
-        .map(|i| Row {
-            mean: (total.mean()[i], stats.batch_error(|b| b.mean()[i])),
-            var: (total.cov(i, i), stats.batch_error(|b| b.cov(i, i))),
-            theory: theory.map(|(mu, c)| (mu[i], c[i * m + i])),
-        })
-        .collect()
-}
-
 /// The rows of a run's `density.csv` and (train model) `velocity.csv`, with the theory
 /// columns where `theory` has them.
 pub fn profile_rows(res: &RunResult, theory: Option<&Moments>) -> (Vec<Row>, Option<Vec<Row>>) {
-    let drows = rows_from_stats(&res.density, theory.map(|t| (&t.mean[..], &t.cov[..])));
+    let drows = ar_driver::health::rows(&res.density, theory.map(|t| (&t.mean[..], &t.cov[..])));
     let vrows = res.velocity.as_ref().map(|v| {
         let vt = theory.and_then(|t| t.velocity.as_ref().map(|v| (&v.mean[..], &v.cov[..])));
-        rows_from_stats(v, vt)
+        ar_driver::health::rows(v, vt)
     });
     (drows, vrows)
-}
-
-/// Largest |z| of the means and of the variances against theory.
-fn max_z(rows: &[Row]) -> (f64, f64) {
-    let mut zm: f64 = 0.0;
-    let mut zv: f64 = 0.0;
-    for r in rows {
-        if let Some((m, v)) = r.theory {
-            if r.mean.1 > 0.0 {
-                zm = zm.max(((r.mean.0 - m) / r.mean.1).abs());
-            }
-            if r.var.1 > 0.0 {
-                zv = zv.max(((r.var.0 - v) / r.var.1).abs());
-            }
-        }
-    }
-    (zm, zv)
 }
 
 fn summed(b: &[MassBalance]) -> (MassBalance, f64) {
@@ -128,15 +93,18 @@ fn structure_factor_csv(stats: &ar_core::stats::CovarianceStats, theory: Option<
     s
 }
 
-/// `spectrum.csv`: `mode,m,omega,S[,S_err][,theory_S]` — the averaged periodogram of each sine
-/// mode at `omega = 2 pi m / L` (per continuum step), with its error over segments.
+/// `spectrum.csv`: `mode,m,omega,omega_time,S[,S_err][,theory_S]` — the averaged periodogram
+/// of each sine mode at `omega = 2 pi m / L` per step of the run, `omega_time` the same
+/// angular frequency per unit of the model's time (`omega / step_time`), with its error
+/// over segments.
 pub(crate) fn spectrum_csv(
-    layout: &Spectrum,
+    layout: &SpectrumLayout,
+    step_time: f64,
     measured: Option<&ar_core::ModeSpectrum>,
     theory: Option<&[f64]>,
 ) -> String {
     let (modes, freqs, l) = (&layout.modes, &layout.frequencies, &layout.segment);
-    let mut s = String::from("mode,m,omega,S");
+    let mut s = String::from("mode,m,omega,omega_time,S");
     if measured.is_some() {
         s.push_str(",S_err");
         if theory.is_some() {
@@ -147,20 +115,34 @@ pub(crate) fn spectrum_csv(
     for (km, k) in modes.iter().enumerate() {
         for (fm, m) in freqs.iter().enumerate() {
             let omega = std::f64::consts::TAU * *m as f64 / *l as f64;
+            let omega_time = omega / step_time;
             let j = km * freqs.len() + fm;
             match (measured, theory) {
                 (Some(sp), th) => {
                     let e = sp.value(km, fm);
-                    s.push_str(&format!("{k},{m},{omega},{},{}", e.value, e.err));
+                    s.push_str(&format!(
+                        "{k},{m},{omega},{omega_time},{},{}",
+                        e.value, e.err
+                    ));
                     if let Some(t) = th {
                         s.push_str(&format!(",{}", t[j]));
                     }
                 }
-                (None, Some(t)) => s.push_str(&format!("{k},{m},{omega},{}", t[j])),
+                (None, Some(t)) => s.push_str(&format!("{k},{m},{omega},{omega_time},{}", t[j])),
                 (None, None) => continue,
             }
             s.push('\n');
         }
+    }
+    s
+}
+
+/// `lags.csv`: `lag,time` — each lag of the `*_lag{k}` files in steps of the run and in the
+/// model's time.
+pub(crate) fn lags_csv(lags: &[usize], step_time: f64) -> String {
+    let mut s = String::from("lag,time\n");
+    for &k in lags {
+        s.push_str(&format!("{k},{}\n", k as f64 * step_time));
     }
     s
 }
@@ -182,9 +164,11 @@ pub(crate) fn run_files(
     let (drows, vrows) = profile_rows(res, t);
     f.text("density.csv", profile_csv(&x, &reg, &drows, true));
     f.matrix("density_cov", m, &cov_of(&res.density))?;
+    f.matrix("density_cov_err", m, &res.density.covariance_errors())?;
     if let (Some(v), Some(vrows)) = (&res.velocity, &vrows) {
         f.text("velocity.csv", profile_csv(&x, &reg, vrows, true));
         f.matrix("velocity_cov", m, &cov_of(v))?;
+        f.matrix("velocity_cov_err", m, &v.covariance_errors())?;
     }
     f.text(
         "structure_factor.csv",
@@ -192,15 +176,21 @@ pub(crate) fn run_files(
     );
     if let (Some(layout), Some(sp)) = (&opt.spectrum, &res.spectrum) {
         let th = t.and_then(|t| t.spectrum.as_deref());
-        f.text("spectrum.csv", spectrum_csv(layout, Some(sp), th));
+        f.text(
+            "spectrum.csv",
+            spectrum_csv(layout, sys.step_time(), Some(sp), th),
+        );
     }
     if let Some((d, v)) = &res.lagged {
         for (l, k) in d.lags().iter().enumerate() {
             f.matrix(&format!("density_lag{k}"), m, &d.matrix(l))?;
+            f.matrix(&format!("density_lag{k}_err"), m, &d.matrix_errors(l))?;
             if let Some(v) = v {
                 f.matrix(&format!("velocity_lag{k}"), m, &v.matrix(l))?;
+                f.matrix(&format!("velocity_lag{k}_err"), m, &v.matrix_errors(l))?;
             }
         }
+        f.text("lags.csv", lags_csv(d.lags(), sys.step_time()));
     }
     let agreement = agreement(&drows, vrows.as_deref(), res.density.batches().len());
     let mut summary = run_summary(cfg, sys, opt, res, th, agreement);
@@ -213,58 +203,29 @@ pub(crate) fn run_files(
     Ok(f)
 }
 
-/// `agreement_with_theory` of a run's summary: the largest |z| of the means and variances
-/// of the density rows (and of the velocity rows of the train model).
-///
-/// With at least 2 batches it also holds them to a threshold: the two-sided Student-t
-/// quantile with `batches - 1` degrees of freedom at the family-wise false-positive rate
-/// [`ar_core::significance::ALPHA`] over all the means and variances compared, and gives a
-/// verdict, `"agrees"` or `"disagrees"` (a disagreement is expected once in a thousand
-/// runs of a correct method).
+/// `agreement_with_theory` of a run's summary: [`ar_driver::health::agreement`] of the
+/// density rows (and the velocity rows of the train model) as JSON.
 pub fn agreement(drows: &[Row], vrows: Option<&[Row]>, batches: usize) -> serde_json::Value {
-    let compared = |rows: &[Row]| 2 * rows.iter().filter(|r| r.theory.is_some()).count();
-    let n = compared(drows) + vrows.map_or(0, compared);
-    let (dm, dv) = max_z(drows);
-    let mut a = json!({ "density": { "max_abs_z_mean": dm, "max_abs_z_var": dv } });
-    let mut worst = dm.max(dv);
-    if let Some(v) = vrows {
-        let (vm, vv) = max_z(v);
-        a["velocity"] = json!({ "max_abs_z_mean": vm, "max_abs_z_var": vv });
-        worst = worst.max(vm).max(vv);
+    let a = ar_driver::health::agreement(drows, vrows, batches);
+    let z =
+        |z: ar_driver::health::MaxZ| json!({ "max_abs_z_mean": z.mean, "max_abs_z_var": z.var });
+    let mut j = json!({ "density": z(a.density) });
+    if let Some(v) = a.velocity {
+        j["velocity"] = z(v);
     }
-    if batches >= 2 && n > 0 {
-        let alpha = ar_core::significance::ALPHA;
-        let t = ar_core::significance::threshold(alpha, n, batches);
-        a["threshold"] = json!(t);
-        a["false_positive_rate"] = json!(alpha);
-        a["comparisons"] = json!(n);
-        a["verdict"] = json!(if worst <= t { "agrees" } else { "disagrees" });
+    if let Some(v) = a.verdict {
+        j["threshold"] = json!(v.threshold);
+        j["false_positive_rate"] = json!(v.false_positive_rate);
+        j["comparisons"] = json!(v.comparisons);
+        j["verdict"] = json!(if v.agrees { "agrees" } else { "disagrees" });
     }
-    a
+    j
 }
 
-/// The warnings of a run's health report: what makes its statistics less than they seem.
-pub fn warnings(res: &RunResult) -> Vec<String> {
-    let mut w = Vec::new();
-    if res.negative_events > 0 {
-        w.push(format!(
-            "{} negative-density events: the continuum's face noise was clamped, the theory's linearity does not hold there",
-            res.negative_events
-        ));
-    }
-    if res.invalid_samples > 0 {
-        w.push(format!(
-            "{} velocity samples skipped (an empty train)",
-            res.invalid_samples
-        ));
-    }
-    let batches = res.density.batches().len();
-    if batches < 8 {
-        w.push(format!(
-            "only {batches} batches: the batch-means errors are rough; run more steps"
-        ));
-    }
-    w
+/// The warnings of a run's health report ([`ar_driver::health::warnings`]), with the
+/// system's slowest relaxation time where the theory knows it.
+pub fn warnings(sys: &System, opt: &Plan, res: &RunResult) -> Vec<String> {
+    ar_driver::health::warnings(res, opt.steps, theory::relaxation_steps(sys))
 }
 
 /// The `summary.json` of a run, given its [`agreement`] with theory.
@@ -294,7 +255,7 @@ pub fn run_summary(
         "invalid_velocity_samples": res.invalid_samples,
         "theory": theory_json(th.as_ref()),
         "agreement_with_theory": if th.is_ok() { agreement } else { serde_json::Value::Null },
-        "warnings": warnings(res),
+        "warnings": warnings(sys, opt, res),
     })
 }
 
@@ -329,13 +290,10 @@ pub(crate) fn report_run(dir: &Path, res: &RunResult, th: &Result<Moments, Theor
         Err(r) => println!("no exact theory for this config: {r}"),
     }
     health(dir);
-    for w in warnings(res) {
-        println!("warning: {w}");
-    }
 }
 
-/// One line: the run's agreement with theory from its `summary.json`, with the threshold and
-/// the verdict.
+/// From the run's `summary.json`: one line of agreement with theory, with the threshold and
+/// the verdict, and one line per warning.
 fn health(dir: &Path) {
     let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
         return;
@@ -343,10 +301,18 @@ fn health(dir: &Path) {
     let Ok(s) = serde_json::from_str::<serde_json::Value>(&text) else {
         return;
     };
-    let a = &s["agreement_with_theory"];
-    let (Some(t), Some(v)) = (a["threshold"].as_f64(), a["verdict"].as_str()) else {
-        return;
-    };
+    if let Some(line) = agreement_line(&s["agreement_with_theory"]) {
+        println!("{line}");
+    }
+    for w in s["warnings"].as_array().into_iter().flatten() {
+        if let Some(w) = w.as_str() {
+            println!("warning: {w}");
+        }
+    }
+}
+
+fn agreement_line(a: &serde_json::Value) -> Option<String> {
+    let (t, v) = (a["threshold"].as_f64()?, a["verdict"].as_str()?);
     let d = &a["density"];
     let mut line = format!(
         "agreement with theory: max |z| mean {:.2}, variance {:.2}",
@@ -360,8 +326,8 @@ fn health(dir: &Path) {
             vel["max_abs_z_var"].as_f64().unwrap_or(f64::NAN)
         );
     }
-    println!(
+    Some(format!(
         "{line}; threshold {t:.2} (false-positive rate {} over {} comparisons): {v}",
         a["false_positive_rate"], a["comparisons"]
-    );
+    ))
 }

@@ -337,7 +337,7 @@ fn remove(p: &Path) -> anyhow::Result<()> {
 
 /// Whether arsim writes a file of this name into a run folder (results, plots, shard).
 pub fn is_result_file(n: &str) -> bool {
-    if n == "summary.json" || n == "shard.json" {
+    if n == "summary.json" || n == "shard.json" || n == "lags.csv" {
         return true;
     }
     let Some((stem, ext)) = n.rsplit_once('.') else {
@@ -383,6 +383,9 @@ mod tests {
             "density.csv",
             "density_cov.npy",
             "density_lag10.csv",
+            "density_lag10_err.npy",
+            "density_cov_err.csv",
+            "lags.csv",
             "velocity.svg",
             "spectrum.csv",
             "structure_factor.csv",

@@ -14,15 +14,11 @@ pub use ar_theory::{Lag, Moments, TheoryError};
 pub fn exact_with(
     sys: &System,
     lags: &[usize],
-    spectrum: Option<&ar_driver::Spectrum>,
+    spectrum: Option<&ar_driver::SpectrumLayout>,
 ) -> Result<Moments, TheoryError> {
     let request = ar_theory::Request {
         lags: lags.to_vec(),
-        spectrum: spectrum.map(|s| ar_theory::SpectrumLayout {
-            modes: s.modes.clone(),
-            frequencies: s.frequencies.clone(),
-            segment: s.segment,
-        }),
+        spectrum: spectrum.cloned(),
     };
     ar_theory::moments(sys, &request)
 }
@@ -45,4 +41,52 @@ pub fn measured_structure_factor(stats: &CovarianceStats) -> (Vec<f64>, Vec<f64>
     let value = sf.of_fn(|i, j| total.cov(i, j));
     let err = stats.batch_errors(m, |b| sf.of_fn(|i, j| b.cov(i, j)));
     (value, err)
+}
+
+/// The slowest relaxation time of `sys` in steps of the run
+/// ([`ar_theory::slowest_relaxation_time`] over [`System::step_time`]).
+pub fn relaxation_steps(sys: &System) -> Option<f64> {
+    ar_theory::slowest_relaxation_time(sys).map(|t| t / sys.step_time())
+}
+
+/// A theory computed on a thread of its own while the simulation runs, so that neither waits
+/// for the other and an interrupt does not wait for the theory.
+pub struct Pending(std::sync::mpsc::Receiver<Result<Moments, TheoryError>>);
+
+impl Pending {
+    /// Start [`exact_with`] for `sys`.
+    pub fn start(
+        sys: &System,
+        lags: &[usize],
+        spectrum: Option<&ar_driver::SpectrumLayout>,
+    ) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (sys, lags, spectrum) = (sys.clone(), lags.to_vec(), spectrum.cloned());
+        std::thread::spawn(move || {
+            // The receiver is gone only when the process stops waiting (an interrupt).
+            let _ = tx.send(exact_with(&sys, &lags, spectrum.as_ref()));
+        });
+        Pending(rx)
+    }
+
+    /// The theory, or `None` as soon as `stop` is raised first (the thread is left behind;
+    /// it ends with the process).
+    pub fn wait(
+        self,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Option<Result<Moments, TheoryError>> {
+        use std::sync::mpsc::RecvTimeoutError;
+        loop {
+            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                return None;
+            }
+            match self.0.recv_timeout(std::time::Duration::from_millis(50)) {
+                Ok(th) => return Some(th),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    panic!("the theory thread ended without a result (it panicked)")
+                }
+            }
+        }
+    }
 }

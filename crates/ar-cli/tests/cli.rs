@@ -181,6 +181,23 @@ fn run_writes_the_contract_files_and_balances_mass() {
     assert_eq!(s["samples"], 3 * 2000);
     assert_eq!(s["theory"]["available"], true);
 
+    // The covariance's errors: on the diagonal, the variances' errors of density.csv.
+    let err = std::fs::read_to_string(out.join("density_cov_err.csv")).unwrap();
+    let err: Vec<Vec<f64>> = err
+        .lines()
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let profile = std::fs::read_to_string(out.join("density.csv")).unwrap();
+    for (i, row) in profile.lines().skip(1).enumerate() {
+        let var_err: f64 = row.split(',').nth(6).unwrap().parse().unwrap();
+        assert_eq!(err[i][i].to_bits(), var_err.to_bits(), "cell {}", i + 1);
+        assert!(
+            err[i].iter().all(|e| e.is_finite() && *e > 0.0),
+            "{:?}",
+            err[i]
+        );
+    }
+
     // Same seed, two threads: identical statistics.
     let out2 = tmp.path().join("out2");
     let o = arsim(&[
@@ -212,6 +229,50 @@ fn run_writes_the_contract_files_and_balances_mass() {
     let csv = std::fs::read_to_string(th.join("density.csv")).unwrap();
     assert!(csv.starts_with("cell,x,region,mean,var\n"));
     assert!(th.join("density_cov.npy").exists() && th.join("summary.json").exists());
+}
+
+/// Lags and spectrum frequencies carry the model's time beside the step counts, and every lag
+/// matrix has its errors, in `run` and in `theory`.
+#[test]
+fn lag_and_spectrum_files_carry_physical_time_and_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = BASE.replace(
+        "[run]",
+        "[measure]\nlags = [1, 10]\nspectrum_modes = [1]\nspectrum_segment = 64\nspectrum_frequencies = [1, 2]\n[run]",
+    );
+    let cfg = write_config(tmp.path(), "lags.toml", &text);
+    // dx = 1/8, dt = 0.05 dx^2 / 2: one step is 1/2560 of the model's time.
+    let step = 0.05 / 128.0;
+    for cmd in ["run", "theory"] {
+        let out = tmp.path().join(cmd);
+        run_ok(&[cmd, cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let lags = std::fs::read_to_string(out.join("lags.csv")).unwrap();
+        assert_eq!(
+            lags,
+            format!("lag,time\n1,{}\n10,{}\n", step, 10.0 * step),
+            "{cmd}"
+        );
+        let sp = std::fs::read_to_string(out.join("spectrum.csv")).unwrap();
+        let mut rows = sp.lines();
+        assert!(
+            rows.next()
+                .unwrap()
+                .starts_with("mode,m,omega,omega_time,S"),
+            "{sp}"
+        );
+        for r in rows {
+            let f: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
+            assert_eq!(f[2], std::f64::consts::TAU * f[1] / 64.0, "{r}");
+            assert!((f[3] - f[2] / step).abs() <= 1e-12 * f[3], "{r}");
+        }
+        for k in [1, 10] {
+            assert!(out.join(format!("density_lag{k}.npy")).exists());
+            assert_eq!(
+                out.join(format!("density_lag{k}_err.npy")).exists(),
+                cmd == "run"
+            );
+        }
+    }
 }
 
 /// Command-line mistakes (clap's usage errors) are one line naming what was wrong, exit 2;
@@ -441,6 +502,73 @@ fn signal_after_a_checkpoint(cfg: &Path, out: &Path, signal: &str) -> (Option<i3
     )
 }
 
+/// A signal while the theory is computed (the replicas finished in milliseconds, the theory
+/// of 1000 cells takes a second or more) stops at once with 130 and the saved replicas; the
+/// resumed run writes the files of an uninterrupted one.
+#[test]
+fn an_interrupt_during_the_theory_stops_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = r#"
+[grid]
+cells = 1000
+[physics]
+model = "diffusion"
+diffusion = 1.0
+left_density = 20.0
+right_density = 20.0
+[method]
+particle = "lattice-walkers"
+continuum = "stochastic"
+interface = 500
+[time]
+dt_fraction = 0.05
+steps = 200
+burn_in = 0
+sample_every = 100
+[run]
+seed = 1
+replicas = 1
+"#;
+    let cfg = write_config(tmp.path(), "slow-theory.toml", text);
+    let b = tmp.path().join("b");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(["run", cfg.to_str().unwrap(), "--out", b.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The finished replica's state appears before the theory is done.
+    let saved = b.join("checkpoint").join("replica-0.json");
+    let t0 = std::time::Instant::now();
+    while !saved.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "no saved replica appeared");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended first");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    assert!(k.unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted while the theory was computed"),
+        "{err}"
+    );
+    assert!(
+        !b.join("summary.json").exists(),
+        "no results from a stopped run"
+    );
+    run_ok(&["run", "--resume", b.to_str().unwrap()]);
+    let a = tmp.path().join("a");
+    run_ok(&["run", cfg.to_str().unwrap(), "--out", a.to_str().unwrap()]);
+    for f in ["density.csv", "density_cov.npy", "summary.json"] {
+        assert!(b.join(f).exists(), "{f}");
+    }
+    same_results(&a, &b);
+}
+
 /// SIGTERM and SIGINT both save every replica and stop, with exit codes 143 and 130 and a
 /// line naming the folder to resume; the resumed runs give the files of an uninterrupted run.
 #[test]
@@ -454,7 +582,10 @@ fn sigterm_and_sigint_save_and_resume_to_identical_files() {
         let b = tmp.path().join(signal);
         let (got, err) = signal_after_a_checkpoint(&cfg, &b, signal);
         assert_eq!(got, Some(code), "SIG{signal}: {err}");
-        assert!(err.contains("interrupted; state saved"), "{err}");
+        assert!(
+            err.contains("interrupted during the run; state saved"),
+            "{err}"
+        );
         assert!(
             !b.join("density.csv").exists(),
             "no results from a stopped run"
@@ -703,10 +834,37 @@ fn a_batch_log_gets_progress_lines_and_the_summary_a_verdict() {
         .max(a["density"]["max_abs_z_var"].as_f64().unwrap());
     let want = if worst <= t { "agrees" } else { "disagrees" };
     assert_eq!(a["verdict"], want);
-    assert!(s["warnings"].is_array());
+    // 400 000 steps: batches of 12 500 steps, 38 slowest relaxation times (332 steps) each.
+    let relax = |s: &serde_json::Value| {
+        s["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("slowest relaxation"))
+    };
+    assert!(!relax(&s), "{}", s["warnings"]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains("agreement with theory") && stdout.contains(want),
+        "{stdout}"
+    );
+    // 4000 steps: batches of 125 steps, shorter than one relaxation time: warned, in the
+    // summary and on the terminal.
+    let short = tmp.path().join("short");
+    let o = arsim(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        short.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(short.join("summary.json")).unwrap())
+            .unwrap();
+    assert!(relax(&s), "{}", s["warnings"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("warning: batches of 125 steps are shorter than 10 slowest relaxation times (332 steps each)"),
         "{stdout}"
     );
 }

@@ -118,6 +118,13 @@ impl LagCorrelations {
         c
     }
 
+    /// The batch-means error of every entry of [`matrix`](Self::matrix)`(l)`, row-major
+    /// (`NaN`s with fewer than two batches).
+    pub fn matrix_errors(&self, l: usize) -> Vec<f64> {
+        let d = self.dim;
+        self.stats[l].batch_errors_by(d * d, |b, c| b.cov(c / d, d + c % d))
+    }
+
     /// Entry `(i, j)` of lag number `l` with its batch-means error.
     pub fn entry(&self, l: usize, i: usize, j: usize) -> crate::stats::Estimate {
         self.stats[l].cov(i, self.dim + j)

@@ -71,4 +71,4 @@ pub use lagged::LagCorrelations;
 pub use method::{
     Conserved, ContinuumMethod, Crossings, Edge, MassMomentum, ParticleMethod, Side, TrainState,
 };
-pub use spectrum::{sine_mode, ModeSpectrum};
+pub use spectrum::{sine_mode, ModeSpectrum, SpectrumLayout};

@@ -13,6 +13,20 @@
 use crate::stats::CovarianceStats;
 use serde::{Deserialize, Serialize};
 
+/// The layout of a dynamic structure factor: averaged periodograms of the sine modes
+/// `modes` (1-based) of the first `M` observables at Fourier indices `frequencies`
+/// (`omega = 2 pi m / segment` per step) over segments of `segment` steps. The run driver
+/// measures it, the theory predicts it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SpectrumLayout {
+    /// Sine modes, each within `1..=M`.
+    pub modes: Vec<usize>,
+    /// Fourier indices, each within `1..=segment/2`.
+    pub frequencies: Vec<usize>,
+    /// Segment length in steps, within `2..=steps`.
+    pub segment: usize,
+}
+
 /// The Dirichlet sine mode `phi_k` (1-based `k`) on `m` cells.
 pub fn sine_mode(m: usize, k: usize) -> Vec<f64> {
     let norm = (2.0 / (m + 1) as f64).sqrt();

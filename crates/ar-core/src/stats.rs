@@ -611,6 +611,43 @@ impl CovarianceStats {
             .collect()
     }
 
+    /// The batch-means error of every entry of the covariance of all samples, row-major
+    /// `dim x dim` (`NaN`s with fewer than two batches).
+    pub fn covariance_errors(&self) -> Vec<f64> {
+        let d = self.dim();
+        self.batch_errors_by(d * d, |b, c| b.cov(c / d, c % d))
+    }
+
+    /// [`batch_error`](Self::batch_error) of `len` statistics at once, `entry(batch, c)`
+    /// giving statistic `c` of a batch: two passes over the batches and two vectors of
+    /// `len`, so the errors of a whole `M x M` matrix cost no copy of the batches.
+    pub fn batch_errors_by<F: Fn(&Moments, usize) -> f64>(&self, len: usize, entry: F) -> Vec<f64> {
+        let b = self.batches.len();
+        if b < 2 {
+            return vec![f64::NAN; len];
+        }
+        let total: f64 = self.batches.iter().map(|m| m.count() as f64).sum();
+        let mut mean = vec![0.0; len];
+        for m in &self.batches {
+            let w = m.count() as f64;
+            for (c, x) in mean.iter_mut().enumerate() {
+                *x += w * entry(m, c);
+            }
+        }
+        mean.iter_mut().for_each(|x| *x /= total);
+        let mut ss = vec![0.0; len];
+        for m in &self.batches {
+            let w = m.count() as f64;
+            for (c, (x, mu)) in ss.iter_mut().zip(&mean).enumerate() {
+                *x += (w * (entry(m, c) - mu)).powi(2);
+            }
+        }
+        // The arithmetic of `batch_error_of`, so the diagonal equals the variances' errors.
+        ss.into_iter()
+            .map(|x| (x / (total * total) * b as f64 / (b as f64 - 1.0)).sqrt())
+            .collect()
+    }
+
     /// The batch-means error of per-batch values `vals[b]` of batch `b`.
     fn batch_error_of(&self, vals: &[f64]) -> f64 {
         let b = self.batches.len();
@@ -805,6 +842,24 @@ mod tests {
             .batch_errors(2, |_| vec![0.0; 2])
             .iter()
             .all(|e| e.is_nan()));
+    }
+
+    #[test]
+    fn covariance_errors_are_the_batch_errors_of_every_entry() {
+        use rand::Rng;
+        let mut rng = crate::seed::stream(4, 0, crate::seed::Component::Other(0));
+        let mut st = CovarianceStats::new(3, 50);
+        for _ in 0..1000 {
+            let a: f64 = rng.random();
+            st.push(&[a, a + rng.random::<f64>(), rng.random()]);
+        }
+        let e = st.covariance_errors();
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(e[i * 3 + j], st.batch_error(|b| b.cov(i, j)), "({i}, {j})");
+            }
+        }
+        assert!(e.iter().all(|x| x.is_finite() && *x > 0.0));
     }
 
     #[test]

@@ -734,4 +734,14 @@ impl System {
             System::Exclusion(s) => s.dx(),
         }
     }
+
+    /// The time one step of a run advances: the continuum step (`substeps` particle
+    /// steps); lags and spectrum frequencies are counted in these steps.
+    pub fn step_time(&self) -> f64 {
+        match self {
+            System::Diffusion(s) => s.continuum_dt(),
+            System::Train(s) => s.continuum_dt(),
+            System::Exclusion(s) => s.dt,
+        }
+    }
 }

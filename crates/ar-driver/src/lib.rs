@@ -15,6 +15,7 @@
 //! | [`Observer`] | a user statistic: recorded per step, saved in checkpoints, merged in replica order |
 //! | [`MiddleCurrent`], [`ShockTracker`] | observers of the exclusion model: the current through a face, a shock's position |
 //! | [`Outcome`], [`Finished`] | the merged result, the merged observer and the final simulations, or an interrupted run |
+//! | [`health`] | per-cell rows with errors against theory, the largest \|z\|, a threshold and verdict, warnings |
 //! | [`DriverError`] | every way a run can fail, found before the first step where possible |
 //!
 //! The interrupt flag is an `Arc<AtomicBool>` looked at (a relaxed load) before every step,
@@ -78,6 +79,7 @@
 mod checkpoint;
 mod driver;
 mod error;
+pub mod health;
 mod observer;
 mod observers;
 mod plan;
@@ -89,7 +91,7 @@ pub use driver::{Driver, Finished, Outcome};
 pub use error::DriverError;
 pub use observer::{Observation, Observer, Setup};
 pub use observers::{Estimate, MiddleCurrent, ShockRow, ShockTracker};
-pub use plan::{Plan, Spectrum, BATCHES};
+pub use plan::{Plan, SpectrumLayout, BATCHES};
 pub use stats::RunResult;
 
 #[doc(no_inline)]

@@ -1,24 +1,12 @@
 //! What to run: seed, replicas, threads, steps, sampling and the built-in statistics.
 
 use crate::DriverError;
+pub use ar_core::SpectrumLayout;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
 /// Batches per replica for batch-means errors, unless the plan says otherwise.
 pub const BATCHES: u64 = 32;
-
-/// The layout of a measured dynamic structure factor: averaged periodograms of the sine
-/// modes `modes` (1-based) of the first `M` observables at Fourier indices `frequencies`
-/// (`omega = 2 pi m / segment` per step) over segments of `segment` steps.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Spectrum {
-    /// Sine modes, each within `1..=M`.
-    pub modes: Vec<usize>,
-    /// Fourier indices, each within `1..=segment/2`.
-    pub frequencies: Vec<usize>,
-    /// Segment length in steps, within `2..=steps`.
-    pub segment: usize,
-}
 
 /// A run plan: public fields with [`Default`], or the `with_*` builder methods. It is
 /// checked once, by [`validate`](Plan::validate) (which [`Driver::new`](crate::Driver::new)
@@ -47,7 +35,7 @@ pub struct Plan {
     /// Lags (in steps, each at least 1) of the two-time correlations; empty for none.
     pub lags: Vec<usize>,
     /// The dynamic structure factor to measure, if any.
-    pub spectrum: Option<Spectrum>,
+    pub spectrum: Option<SpectrumLayout>,
     /// The simulation has `2 M` observables: `M` cell values, then `M` velocities (the
     /// train model), and the velocities get statistics of their own. Otherwise all
     /// observables are cell values.
@@ -110,7 +98,7 @@ impl Plan {
         Self { lags, ..self }
     }
     /// Measure a dynamic structure factor.
-    pub fn with_spectrum(self, spectrum: Option<Spectrum>) -> Self {
+    pub fn with_spectrum(self, spectrum: Option<SpectrumLayout>) -> Self {
         Self { spectrum, ..self }
     }
     /// Declare the second half of the observables velocities.
@@ -256,7 +244,7 @@ pub(crate) struct PlanKey {
     sample_every: u64,
     batches: u64,
     lags: Vec<usize>,
-    spectrum: Option<Spectrum>,
+    spectrum: Option<SpectrumLayout>,
     velocities: bool,
 }
 
@@ -275,7 +263,7 @@ mod tests {
         assert!(msg(ok.clone().with_batches(0)).contains("batches = 0"));
         assert!(msg(ok.clone().with_lags(vec![1, 0])).contains("lag 0"));
         let sp = |modes: Vec<usize>, frequencies: Vec<usize>, segment| {
-            Some(Spectrum {
+            Some(SpectrumLayout {
                 modes,
                 frequencies,
                 segment,

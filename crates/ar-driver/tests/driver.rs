@@ -12,7 +12,7 @@ use ar_coupling::train::TrainRun;
 use ar_coupling::{MassBalance, Simulation, Streams};
 use ar_driver::{
     Checkpoints, Driver, DriverError, Finished, Observation, Observer, Outcome, Plan, Setup,
-    Spectrum,
+    SpectrumLayout,
 };
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -149,7 +149,7 @@ fn plan() -> Plan {
         .with_burn_in(100)
         .with_sample_every(2)
         .with_lags(vec![1, 7])
-        .with_spectrum(Some(Spectrum {
+        .with_spectrum(Some(SpectrumLayout {
             modes: vec![1, 3],
             frequencies: vec![1, 4],
             segment: 256,
@@ -346,7 +346,7 @@ fn observables_that_do_not_fit_the_plan_are_refused() {
     assert!(e.to_string().contains("7 observables"), "{e}");
     let p = Plan::default()
         .with_steps(100)
-        .with_spectrum(Some(Spectrum {
+        .with_spectrum(Some(SpectrumLayout {
             modes: vec![9],
             frequencies: vec![1],
             segment: 8,

@@ -15,6 +15,8 @@ use ar_cli::plan::{self, RunOverrides};
 use ar_cli::run::{self, RunResult};
 use ar_cli::theory::{self, Moments};
 use ar_cli::{results, shard};
+use ar_core::stats::CovarianceStats;
+use ar_core::LagCorrelations;
 use ar_driver::{Driver, Outcome, Plan};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -167,26 +169,22 @@ impl Job {
             results::agreement(&drows, vrows.as_deref(), res.density.batches().len()),
         );
         let (dlag, vlag) = match &res.lagged {
-            Some((d, v)) => (
-                (0..d.lags().len()).map(|l| d.matrix(l)).collect(),
-                v.as_ref()
-                    .map(|v| (0..v.lags().len()).map(|l| v.matrix(l)).collect()),
-            ),
-            None => (Vec::new(), None),
+            Some((d, v)) => (Some(d), v.as_ref()),
+            None => (None, None),
         };
         let density = Profile::measured(
             &drows,
-            results::cov_of(&res.density),
-            t.map(|t| t.cov.clone()),
+            &res.density,
             dlag,
+            t.map(|t| t.cov.clone()),
             t.map(|t| t.lags.iter().map(|l| l.density.clone()).collect()),
         );
         let velocity = match (&res.velocity, &vrows) {
             (Some(v), Some(rows)) => Some(Profile::measured(
                 rows,
-                results::cov_of(v),
+                v,
+                vlag,
                 t.and_then(|t| t.velocity.as_ref().map(|v| v.cov.clone())),
-                vlag.unwrap_or_default(),
                 t.and_then(|t| t.lags.iter().map(|l| l.velocity.clone()).collect()),
             )),
             _ => None,
@@ -195,6 +193,7 @@ impl Job {
             x: results::centres(&self.sys),
             region: results::regions(&self.sys),
             lags: self.opt.lags.clone(),
+            step_time: self.sys.step_time(),
             density,
             velocity,
             summary: summary.to_string(),
@@ -257,6 +256,7 @@ pub fn theory(src: &Source) -> Result<Outputs, ConfigError> {
         x: results::centres(&sys),
         region: results::regions(&sys),
         lags: th.lags.iter().map(|l| l.k).collect(),
+        step_time: sys.step_time(),
         density,
         velocity,
         summary: theory_summary(&cfg, &sys, &th).to_string(),
@@ -280,10 +280,14 @@ pub struct Profile {
     pub theory_var: Option<Vec<f64>>,
     /// Covariance, row-major `M x M`.
     pub cov: Vec<f64>,
+    /// Its batch-means errors, row-major; `None` for theory.
+    pub cov_err: Option<Vec<f64>>,
     /// Theory covariance beside a measured one.
     pub theory_cov: Option<Vec<f64>>,
     /// Two-time correlations per lag, row-major.
     pub lag: Vec<Vec<f64>>,
+    /// Their batch-means errors; `None` for theory.
+    pub lag_err: Option<Vec<Vec<f64>>>,
     /// Their theory beside measured ones.
     pub theory_lag: Option<Vec<Vec<f64>>>,
 }
@@ -291,11 +295,16 @@ pub struct Profile {
 impl Profile {
     fn measured(
         rows: &[Row],
-        cov: Vec<f64>,
+        stats: &CovarianceStats,
+        lagged: Option<&LagCorrelations>,
         theory_cov: Option<Vec<f64>>,
-        lag: Vec<Vec<f64>>,
         theory_lag: Option<Vec<Vec<f64>>>,
     ) -> Self {
+        let n = lagged.map_or(0, |l| l.lags().len());
+        let lag: Vec<Vec<f64>> = (0..n).map(|l| lagged.expect("n > 0").matrix(l)).collect();
+        let lag_err = (0..n)
+            .map(|l| lagged.expect("n > 0").matrix_errors(l))
+            .collect();
         let col = |f: fn(&Row) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
         let has_theory = rows.iter().all(|r| r.theory.is_some());
         let theory = |f: fn((f64, f64)) -> f64| {
@@ -309,7 +318,9 @@ impl Profile {
             theory_mean: theory(|t| t.0),
             theory_var: theory(|t| t.1),
             theory_cov: theory_cov.filter(|_| has_theory),
-            cov,
+            cov: results::cov_of(stats),
+            cov_err: Some(stats.covariance_errors()),
+            lag_err: Some(lag_err),
             theory_lag: theory_lag.filter(|l| has_theory && l.len() == lag.len()),
             lag,
         }
@@ -324,8 +335,10 @@ impl Profile {
             theory_mean: None,
             theory_var: None,
             cov,
+            cov_err: None,
             theory_cov: None,
             lag,
+            lag_err: None,
             theory_lag: None,
         }
     }
@@ -340,6 +353,8 @@ pub struct Outputs {
     pub region: Vec<&'static str>,
     /// Lags of the two-time correlations (steps).
     pub lags: Vec<usize>,
+    /// The time one step advances (lags in time are `lags * step_time`).
+    pub step_time: f64,
     /// Densities (passengers per train for the train model).
     pub density: Profile,
     /// Velocities (train model).

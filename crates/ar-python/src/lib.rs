@@ -279,6 +279,9 @@ fn profile_dict<'py>(py: Python<'py>, m: usize, p: &Profile) -> PyResult<Bound<'
     opt1("var_err", &p.var_err)?;
     opt1("theory_mean", &p.theory_mean)?;
     opt1("theory_var", &p.theory_var)?;
+    if let Some(c) = &p.cov_err {
+        d.set_item("cov_err", mat(py, m, c)?)?;
+    }
     if let Some(c) = &p.theory_cov {
         d.set_item("theory_cov", mat(py, m, c)?)?;
     }
@@ -293,6 +296,9 @@ fn profile_dict<'py>(py: Python<'py>, m: usize, p: &Profile) -> PyResult<Bound<'
     if let Some(t) = &p.theory_lag {
         d.set_item("theory_lag", lags(t)?)?;
     }
+    if let Some(e) = &p.lag_err {
+        d.set_item("lag_err", lags(e)?)?;
+    }
     Ok(d)
 }
 
@@ -302,6 +308,7 @@ fn outputs_dict<'py>(py: Python<'py>, o: &Outputs) -> PyResult<Bound<'py, PyDict
     d.set_item("x", vec1(py, &o.x))?;
     d.set_item("region", o.region.clone())?;
     d.set_item("lags", o.lags.clone())?;
+    d.set_item("step_time", o.step_time)?;
     d.set_item("density", profile_dict(py, m, &o.density)?)?;
     if let Some(v) = &o.velocity {
         d.set_item("velocity", profile_dict(py, m, v)?)?;

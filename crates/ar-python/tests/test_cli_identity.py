@@ -28,8 +28,16 @@ def compare_run(ds, out, velocity=False, lags=()):
     compare_profile(ds, "", out / "density.csv")
     assert same_bits(ds["cov"], np.load(out / "density_cov.npy"))
     assert same_bits(ds["cov"], read_matrix_csv(out / "density_cov.csv"))
+    assert same_bits(ds["cov_err"], np.load(out / "density_cov_err.npy"))
+    # The covariance's errors on the diagonal are the variances' errors.
+    assert same_bits(np.diag(ds["cov_err"].values), ds["var_err"].values)
+    if lags:
+        times = np.loadtxt(out / "lags.csv", delimiter=",", skiprows=1, ndmin=2)
+        assert list(times[:, 0]) == list(lags)
+        assert same_bits(ds["lag_time"], times[:, 1])
     for k_index, k in enumerate(lags):
         assert same_bits(ds["lag_cov"].sel(lag=k), np.load(out / f"density_lag{k}.npy"))
+        assert same_bits(ds["lag_cov_err"].sel(lag=k), np.load(out / f"density_lag{k}_err.npy"))
         assert int(ds["lag"][k_index]) == k
     if velocity:
         compare_profile(ds, "velocity_", out / "velocity.csv")

@@ -75,6 +75,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod advice;
 pub mod affine;
 pub mod diffusion;
 mod error;
@@ -82,6 +83,7 @@ pub mod exclusion;
 mod lags;
 pub mod lyapunov;
 mod moments;
+pub mod relaxation;
 mod stationary;
 mod structure;
 pub mod train;
@@ -90,5 +92,6 @@ pub use affine::{Lin, LinearStep, StepBuilder};
 pub use error::TheoryError;
 pub use lags::PLAIN_BUDGET;
 pub use moments::{moments, Lag, Moments, Request, Solver, SpectrumLayout, TheoryKind, Velocities};
+pub use relaxation::slowest_relaxation_time;
 pub use stationary::Stationary;
 pub use structure::{structure_factor, StructureFactor};

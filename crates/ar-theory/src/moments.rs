@@ -20,16 +20,7 @@ pub struct Request {
     pub spectrum: Option<SpectrumLayout>,
 }
 
-/// A measured dynamic structure factor's layout: sine modes, Fourier indices, segment.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SpectrumLayout {
-    /// Sine modes, 1-based (`1..=M`).
-    pub modes: Vec<usize>,
-    /// Fourier indices `m`, `omega = 2 pi m / L`, `1 <= m <= L/2`.
-    pub frequencies: Vec<usize>,
-    /// Segment length `L` in continuum steps.
-    pub segment: usize,
-}
+pub use ar_core::SpectrumLayout;
 
 /// One lag of the two-time theory, matrices row-major `M x M`.
 #[derive(Debug, Clone, PartialEq)]

@@ -84,21 +84,27 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     // SIGINT or SIGTERM: every replica saves its state before its next step, then
     // we stop cleanly with 130 or 143.
     let signals = run::Signals::install().context("installing the SIGINT/SIGTERM handlers")?;
-    let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
+    // The theory is computed meanwhile; an interrupt waits for neither.
+    let pending = theory::Pending::start(&sys, &opt.lags, opt.spectrum.as_ref());
+    let interrupted = |owner: &mut RunDir, what: String| -> anyhow::Error {
+        owner.release();
+        Interrupted {
+            code: signals.exit_code(),
+            message: format!(
+                "interrupted {what}; state saved in {}; continue with `arsim run --resume {}`",
+                ck_dir.display(),
+                dir.display()
+            ),
+        }
+        .into()
+    };
     let (res, measures) = match run::run_with(&sys, &opt, Some(ck), Some(signals.flag.clone()))? {
         Outcome::Done(res, measures) => (res, measures),
-        Outcome::Interrupted => {
-            owner.release();
-            return Err(Interrupted {
-                code: signals.exit_code(),
-                message: format!(
-                    "interrupted; state saved in {}; continue with `arsim run --resume {}`",
-                    ck_dir.display(),
-                    dir.display()
-                ),
-            }
-            .into());
-        }
+        Outcome::Interrupted => return Err(interrupted(&mut owner, "during the run".into())),
+    };
+    let Some(th) = pending.wait(&signals.flag) else {
+        let what = "while the theory was computed (every replica had finished)";
+        return Err(interrupted(&mut owner, what.into()));
     };
     let files = run_files(&cfg, &sys, &opt, &res, &th, &measures)?;
     owner.publish(&files, |d| {

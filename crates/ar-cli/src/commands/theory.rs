@@ -4,7 +4,7 @@ use super::default_out;
 use crate::config::{Config, ConfigError, System};
 use crate::output::{profile_csv, Files, Row};
 use crate::plan::load;
-use crate::results::{centres, regions, spectrum_csv, theory_json};
+use crate::results::{centres, lags_csv, regions, spectrum_csv, theory_json};
 use crate::run_dir::{Claim, RunDir};
 use crate::theory::{self, Moments};
 use anyhow::Context;
@@ -84,13 +84,20 @@ fn theory_files(cfg: &Config, sys: &System, th: &Moments) -> anyhow::Result<File
     }
     f.text("structure_factor.csv", sf);
     if let (Ok(Some(layout)), Some(t)) = (cfg.measure.spectrum(m, cfg.time.steps), &th.spectrum) {
-        f.text("spectrum.csv", spectrum_csv(&layout, None, Some(t)));
+        f.text(
+            "spectrum.csv",
+            spectrum_csv(&layout, sys.step_time(), None, Some(t)),
+        );
     }
     for l in &th.lags {
         f.matrix(&format!("density_lag{}", l.k), m, &l.density)?;
         if let Some(v) = &l.velocity {
             f.matrix(&format!("velocity_lag{}", l.k), m, v)?;
         }
+    }
+    if !th.lags.is_empty() {
+        let ks: Vec<usize> = th.lags.iter().map(|l| l.k).collect();
+        f.text("lags.csv", lags_csv(&ks, sys.step_time()));
     }
     let summary = theory_summary(cfg, sys, th);
     f.text(

@@ -16,9 +16,11 @@ _DESCRIPTIONS = {
     "theory_mean": "exact stationary mean",
     "theory_var": "exact stationary variance",
     "cov": "covariance <d_i d_j>",
+    "cov_err": "batch-means standard error of the covariance",
     "theory_cov": "exact stationary covariance",
     "lag_cov": "two-time correlation <d_i(t + lag) d_j(t)>",
     "theory_lag_cov": "exact two-time correlation",
+    "lag_cov_err": "batch-means standard error of the two-time correlation",
 }
 
 
@@ -51,6 +53,8 @@ def to_dataset(out: Mapping[str, Any]) -> xr.Dataset:
     lags = list(out["lags"])
     if lags:
         coords["lag"] = ("lag", np.asarray(lags, dtype=np.int64), {"long_name": "lag in continuum steps"})
+        step = float(out["step_time"])
+        coords["lag_time"] = ("lag", np.asarray(lags, dtype=np.float64) * step, {"long_name": "lag in the model's time"})
     data: Dict[str, Any] = {}
     for prefix, key, what in (("", "density", "density"), ("velocity_", "velocity", "train velocity")):
         p = out.get(key)
@@ -59,10 +63,10 @@ def to_dataset(out: Mapping[str, Any]) -> xr.Dataset:
         for name in ("mean", "mean_err", "var", "var_err", "theory_mean", "theory_var"):
             if name in p:
                 data[prefix + name] = ("cell", p[name], {"long_name": f"{what}: {_DESCRIPTIONS[name]}"})
-        for name in ("cov", "theory_cov"):
+        for name in ("cov", "cov_err", "theory_cov"):
             if name in p:
                 data[prefix + name] = (("cell", "cell2"), p[name], {"long_name": f"{what}: {_DESCRIPTIONS[name]}"})
-        for src, name in (("lag", "lag_cov"), ("theory_lag", "theory_lag_cov")):
+        for src, name in (("lag", "lag_cov"), ("lag_err", "lag_cov_err"), ("theory_lag", "theory_lag_cov")):
             if lags and src in p and len(p[src]) == len(lags):
                 data[prefix + name] = (
                     ("lag", "cell", "cell2"),
