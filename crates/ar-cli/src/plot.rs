@@ -14,10 +14,17 @@
 //!
 //! Dashed vertical lines mark the particle/continuum interfaces (where the `region` column
 //! changes).
+//!
+//! The modules depend one way, bottom to top: `font` (the embedded font) and `panel` (what a
+//! panel shows, as data); `xy` and `heat` (drawing one panel); `draw` (a [`draw::Figure`] of
+//! panels written as PNG and SVG, and the one path the figure code imports from); this file
+//! (the run plots). `data` reads the run's CSV files.
 
 pub mod data;
 pub mod draw;
+mod font;
 mod heat;
+mod panel;
 mod xy;
 
 use anyhow::Context;

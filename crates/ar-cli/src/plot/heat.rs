@@ -1,25 +1,10 @@
 //! Drawing a [`HeatPanel`]: the matrix, row 1 at the top, and a diverging colour bar.
 
-use super::draw::{tick, HeatPanel, FONT};
+use super::font::FONT;
+use super::panel::{diverging, tick, HeatPanel};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-
-/// The diverging colour of `t` in `[-1, 1]`: blue, white, red.
-pub fn diverging(t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(-1.0, 1.0)
-    } else {
-        0.0
-    };
-    let (end, s) = if t < 0.0 {
-        ((49.0, 84.0, 170.0), -t)
-    } else {
-        ((180.0, 20.0, 40.0), t)
-    };
-    let mix = |a: f64, b: f64| (a + (b - a) * s).round() as u8;
-    RGBColor(mix(255.0, end.0), mix(255.0, end.1), mix(255.0, end.2))
-}
 
 pub(crate) fn draw_heat<DB: DrawingBackend>(
     p: &HeatPanel,

@@ -1,7 +1,8 @@
 //! Drawing an [`XyPanel`]: axes, reference lines, series with error bars, and the legend
 //! strip under the plotting area.
 
-use super::draw::{tick, Series, Style, XyPanel, C_REFERENCE, FONT};
+use super::font::FONT;
+use super::panel::{tick, Series, Style, XyPanel, C_REFERENCE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
