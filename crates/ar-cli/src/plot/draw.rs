@@ -5,6 +5,7 @@
 //! PNG and the SVG of a figure always show the same thing. Legends are drawn in a strip
 //! under each panel rather than inside it, so they never hide data.
 
+use super::font::PngText;
 use super::{heat, xy};
 use crate::output::write_atomic;
 use anyhow::{anyhow, Context};
@@ -68,7 +69,8 @@ impl Figure {
     }
 
     /// Write `STEM.png` and `STEM.svg` into `dir` (each through a temporary name and a
-    /// rename, so no truncated file is ever left) and return their paths.
+    /// rename, so no truncated file is ever left) and return their paths. The PNG's text is
+    /// drawn from the glyph outlines, with the SVG's size and baseline.
     ///
     /// # Errors
     /// A drawing or file-system failure.
@@ -81,7 +83,7 @@ impl Figure {
         // The bitmap encoder picks the format from the extension: keep `.png` last.
         let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
         {
-            let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
+            let root = PngText(BitMapBackend::new(&tmp, self.size())).into_drawing_area();
             self.draw_on(&root)?;
             root.present()
                 .map_err(|e| anyhow!("png {}: {e}", tmp.display()))?;
