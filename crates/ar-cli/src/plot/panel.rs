@@ -165,6 +165,23 @@ pub fn diverging(t: f64) -> RGBColor {
 
 /// A tick label: plain decimals for moderate numbers, scientific otherwise.
 pub fn tick(v: f64) -> String {
+    tick_with(v, 0)
+}
+
+/// The label of a tick on an axis from `lo` to `hi`: [`tick`], with at least the decimals
+/// that a tenth of the range needs, so that neighbouring ticks never read alike (1001.5
+/// and 1002 on an axis from 997.5 to 1002.5, not 1002 twice).
+pub fn axis_tick(v: f64, lo: f64, hi: f64) -> String {
+    let step = (hi - lo).abs() / 10.0;
+    let need = if step > 0.0 && step.is_finite() {
+        (-step.log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        0
+    };
+    tick_with(v, need)
+}
+
+fn tick_with(v: f64, min_decimals: usize) -> String {
     let a = v.abs();
     if a == 0.0 || !a.is_finite() {
         return if a == 0.0 { "0".into() } else { format!("{v}") };
@@ -181,7 +198,7 @@ pub fn tick(v: f64) -> String {
         return format!("{mant}e{exp}");
     }
     // About four significant digits, trailing zeros dropped.
-    let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    let decimals = ((3 - a.log10().floor() as i32).clamp(0, 6) as usize).max(min_decimals);
     let s = format!("{v:.decimals$}");
     let s = if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.')
@@ -209,6 +226,12 @@ mod tests {
         assert_eq!(tick(4e-4), "4e-4");
         assert_eq!(tick(3.5e-4), "3.5e-4");
         assert_eq!(tick(1000.0), "1000");
+        assert_eq!(tick(1001.5), "1002");
+        assert_eq!(axis_tick(1001.5, 997.5, 1002.5), "1001.5");
+        assert_eq!(axis_tick(1002.0, 997.5, 1002.5), "1002");
+        assert_eq!(axis_tick(0.30000000000000004, 0.0, 1.0), "0.3");
+        assert_eq!(axis_tick(20632.4573, 0.0, 40000.0), "20632");
+        assert_eq!(axis_tick(1.025, 0.99, 1.03), "1.025");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! strip under the plotting area.
 
 use super::font::FONT;
-use super::panel::{tick, Series, Style, XyPanel, C_REFERENCE};
+use super::panel::{axis_tick, Series, Style, XyPanel, C_REFERENCE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -112,8 +112,8 @@ pub(crate) fn draw_xy<DB: DrawingBackend>(
         .axis_desc_style((FONT, 15))
         .bold_line_style(RGBColor(225, 225, 225))
         .light_line_style(RGBColor(244, 244, 244))
-        .x_label_formatter(&|v| tick(snap(*v, x0, x1)))
-        .y_label_formatter(&|v| tick(snap(*v, y0, y1)))
+        .x_label_formatter(&|v| axis_tick(snap(*v, x0, x1), x0, x1))
+        .y_label_formatter(&|v| axis_tick(snap(*v, y0, y1), y0, y1))
         .draw()?;
     for (y, _) in &p.hlines {
         chart.draw_series(LineSeries::new(
