@@ -199,6 +199,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         replicas: [opt.replicas.start, opt.replicas.end],
                         steps: opt.steps,
                         checkpoint_every,
+                        config_file: config.file_name().map(|n| n.to_string_lossy().into()),
                     };
                     meta.save(&dir)?;
                     (meta, sys, opt, dir, owner)
@@ -233,7 +234,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     std::process::exit(signals.exit_code());
                 }
             };
-            let files = run_files(&cfg, &sys, &opt, &res, &th, &measures)?;
+            let name = meta.config_file.as_deref();
+            let files = run_files(&cfg, &sys, &opt, &res, &th, &measures, name)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -261,7 +263,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let cfg = &shard.config;
             let opt = Meta::of_shard(&shard).options(&sys, 1);
             let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-            let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None)?;
+            let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None, None)?;
             owner.publish(&files, |d| {
                 crate::plot::plot_run(d).context("drawing the plots")
             })?;
@@ -341,6 +343,9 @@ pub struct Meta {
     /// state.
     #[serde(default)]
     pub run_id: String,
+    /// The config file's name, for the plot titles (absent in older checkpoints).
+    #[serde(default)]
+    pub config_file: Option<String>,
 }
 
 impl Meta {
@@ -394,6 +399,7 @@ impl Meta {
             steps: shard.steps,
             checkpoint_every: None,
             run_id: String::new(),
+            config_file: None,
         }
     }
 
@@ -891,6 +897,7 @@ fn run_files(
     res: &RunResult,
     th: &Result<Moments, TheoryError>,
     measures: &run::Measures,
+    config_file: Option<&str>,
 ) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
@@ -900,9 +907,15 @@ fn run_files(
     let (drows, vrows) = profile_rows(res, t);
     f.text("density.csv", profile_csv(&x, &reg, &drows, true));
     f.matrix("density_cov", m, &cov_of(&res.density))?;
+    if let Some(t) = t {
+        f.matrix("density_cov_theory", m, &t.cov)?;
+    }
     if let (Some(v), Some(vrows)) = (&res.velocity, &vrows) {
         f.text("velocity.csv", profile_csv(&x, &reg, vrows, true));
         f.matrix("velocity_cov", m, &cov_of(v))?;
+        if let Some(tv) = t.and_then(|t| t.velocity.as_ref()) {
+            f.matrix("velocity_cov_theory", m, &tv.cov)?;
+        }
     }
     f.text(
         "structure_factor.csv",
@@ -922,6 +935,9 @@ fn run_files(
     }
     let agreement = agreement(&drows, vrows.as_deref(), res.density.batches().len());
     let mut summary = run_summary(cfg, sys, opt, res, th, agreement);
+    if let Some(c) = config_file {
+        summary["config_file"] = json!(c);
+    }
     crate::exclusion::outputs(&mut f, &mut summary, sys, measures, t);
     f.text(
         "summary.json",

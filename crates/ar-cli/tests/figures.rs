@@ -341,3 +341,86 @@ fn the_dynamics_configs_measure_the_plotted_lags() {
         }
     }
 }
+
+/// The `--` arguments of the README's first command (the first `cargo run` line).
+fn readme_first_command(root: &Path) -> Vec<String> {
+    let readme = std::fs::read_to_string(root.join("README.md")).expect("README.md");
+    let line = readme
+        .lines()
+        .find(|l| l.starts_with("cargo run"))
+        .expect("a cargo run line in the README");
+    let (_, args) = line.split_once(" -- ").expect("arguments after --");
+    args.split_whitespace().map(String::from).collect()
+}
+
+/// The SVG elements `<polyline ...>` of one stroke colour and width.
+fn polylines(svg: &str, stroke: &str, width: u32) -> usize {
+    let attrs = format!(r#"stroke="{stroke}" stroke-width="{width}""#);
+    svg.split("<polyline")
+        .filter(|p| p.starts_with(&format!(r#" fill="none" opacity="1" {attrs}"#)))
+        .count()
+}
+
+#[test]
+fn the_readme_first_command_prints_what_the_readme_says_and_draws_the_theory() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("first");
+    let mut args = readme_first_command(&root);
+    assert_eq!(args[0], "run", "{args:?}");
+    let k = args.iter().position(|a| a == "--out").expect("--out");
+    args[k + 1] = out.to_str().unwrap().into();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_arsim"))
+        .args(&args)
+        .current_dir(&root)
+        .output()
+        .expect("run arsim");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    // The agreement line the README quotes is the one the command prints.
+    let printed = stdout
+        .lines()
+        .find(|l| l.starts_with("agreement with theory"))
+        .expect("an agreement line");
+    assert!(printed.ends_with(": agrees"), "{printed}");
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    assert!(
+        readme.contains(printed),
+        "README does not quote {printed:?}"
+    );
+
+    assert_picture(&out, "density");
+    let svg = std::fs::read_to_string(out.join("density.svg")).unwrap();
+    assert!(
+        svg.contains("\ndiffusion-stochastic-hybrid.toml: seed 1, 2 replicas x "),
+        "title with config, seed and steps"
+    );
+    // Panel (d): the rows either side of the interface and one inside the particles, the
+    // theory as lines in the rows' colours (the orange row 10: two pieces either side of
+    // its off-scale diagonal, no other orange line of width 2 in the figure).
+    for row in ["\nj = 5 (i = j: ", "\nj = 10 (i = j: ", "\nj = 11 (i = j: "] {
+        assert!(svg.contains(row), "legend {row:?}");
+    }
+    assert!(svg.contains("\nlines: theory\n"));
+    assert_eq!(polylines(&svg, "#E67814", 2), 2);
+    assert!(svg.contains("measured i &gt; j, theory i &lt; j"));
+
+    // The theory covariance beside the measurement is the exact theory of the config.
+    let th = tmp.path().join("theory");
+    let cfg = root.join(&args[1]);
+    arsim(&[
+        "theory",
+        cfg.to_str().unwrap(),
+        "--out",
+        th.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        std::fs::read(out.join("density_cov_theory.csv")).unwrap(),
+        std::fs::read(th.join("density_cov.csv")).unwrap()
+    );
+}
