@@ -38,7 +38,8 @@ def compare_run(ds, out, velocity=False, lags=()):
         assert "velocity_mean" not in ds
     summary = json.loads((out / "summary.json").read_text())
     for key, value in summary.items():
-        if key == "wall_seconds" or value is None:
+        # config_file names the file the CLI read (the plots' title), not the run.
+        if key in ("wall_seconds", "config_file") or value is None:
             continue
         attr = ds.attrs[key]
         assert (json.loads(attr) if isinstance(attr, str) and not isinstance(value, str) else attr) == value, key
