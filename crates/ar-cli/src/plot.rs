@@ -296,114 +296,135 @@ fn profile_figure(
     let mut panels = vec![Panel::Xy(a), Panel::Xy(b)];
 
     if let Some(cov) = cov {
-        let (n, c) = cov.shown;
-        let th = cov.theory.filter(|(tn, _)| *tn == n).map(|(_, t)| t);
-        let sym = if q == Quantity::Velocity {
-            "v"
-        } else if train {
-            "n"
-        } else {
-            "ρ"
-        };
-        // Measured below the diagonal, theory above it (a covariance is symmetric).
-        let heat: Vec<f64> = match &th {
-            Some(t) => (0..n * n)
-                .map(|k| if k % n > k / n { t[k] } else { c[k] })
-                .collect(),
-            None => c.clone(),
-        };
-        // A near-diagonal matrix (ideal particles) would show only its diagonal: then the
-        // colour scale and the rows' y axis follow the off-diagonal entries instead.
-        let diag = (0..n).fold(0.0f64, |a, i| a.max(heat[i * n + i].abs()));
-        let off = (0..n * n)
-            .filter(|k| k / n != k % n)
-            .fold(0.0f64, |a, k| a.max(heat[k].abs()));
-        let dominated = off > 0.0 && off < 0.25 * diag;
-        let note = if dominated {
-            ", diagonal off scale"
-        } else {
-            ""
-        };
-        let halves = if th.is_some() {
-            ": measured i > j, theory i < j"
-        } else {
-            ""
-        };
-        panels.push(Panel::Heat(HeatPanel {
-            title: format!("(c) ⟨δ{sym}ᵢδ{sym}ⱼ⟩{halves}{note}"),
-            n,
-            data: heat,
-            axis: if train { "train".into() } else { "cell".into() },
-            scale: dominated.then_some(off),
-        }));
-        let mut d = XyPanel {
-            title: format!("(d) covariance rows ⟨δ{sym}ᵢ δ{sym}ⱼ⟩{note}"),
-            x_label: x_label.into(),
-            y_label: format!("⟨δ{sym}ᵢ δ{sym}ⱼ⟩"),
+        panels.extend(covariance_panels(
+            cov,
+            q,
+            &x,
+            x_label,
+            regions.as_deref(),
             vlines,
-            ..Default::default()
-        };
-        let xs: Vec<f64> = if x.len() == n {
-            x.clone()
-        } else {
-            (1..=n).map(|i| i as f64).collect()
-        };
-        let rows = match &regions {
-            Some(r) if r.len() == n => layout_rows(r),
-            _ => vec![n.div_ceil(2)],
-        };
-        for (k, &j) in rows.iter().enumerate() {
-            let color = ROW_COLORS[k % ROW_COLORS.len()];
-            let column = |m: &[f64]| -> Vec<f64> { (0..n).map(|i| m[i * n + (j - 1)]).collect() };
-            let mut y = column(&c);
-            let mut label = format!("j = {j}");
-            if dominated {
-                label += &format!(" (i = j: {})", draw::tick(y[j - 1]));
-                y[j - 1] = f64::NAN;
-            }
-            // Without a theory the measured points are joined, to follow a row by eye.
-            let style = if th.is_some() {
-                Style::Points
-            } else {
-                Style::PointsLine
-            };
-            d.series
-                .push(Series::new(label, xs.clone(), y, style, color));
-            if let Some(t) = &th {
-                let ty = column(t);
-                // With the diagonal off scale the line stops either side of it.
-                let parts = if dominated {
-                    vec![(0, j - 1), (j, n)]
-                } else {
-                    vec![(0, n)]
-                };
-                for (lo, hi) in parts.into_iter().filter(|(lo, hi)| hi > lo) {
-                    let mut line = Series::new(
-                        "",
-                        xs[lo..hi].to_vec(),
-                        ty[lo..hi].to_vec(),
-                        Style::Line,
-                        color,
-                    );
-                    line.label = None;
-                    d.series.push(line);
-                }
-            }
-        }
-        if th.is_some() {
-            // One legend entry for the theory lines, drawn in the rows' colours.
-            d.series.push(Series::new(
-                "lines: theory",
-                vec![],
-                vec![],
-                Style::Line,
-                C_REFERENCE,
-            ));
-        }
-        d.hlines.push((0.0, None));
-        panels.push(Panel::Xy(d));
+        ));
     }
     Ok(Figure::new(title, 2, panels))
+}
+
+/// Panels (c) and (d): the covariance heat map (theory above the diagonal when there is
+/// one) and the rows of [`layout_rows`], measured points on theory lines.
+fn covariance_panels(
+    cov: Covariances,
+    q: Quantity,
+    x: &[f64],
+    x_label: &str,
+    regions: Option<&[String]>,
+    vlines: Vec<f64>,
+) -> [Panel; 2] {
+    let train = matches!(q, Quantity::Density { train: true } | Quantity::Velocity);
+    let (n, c) = cov.shown;
+    let th = cov.theory.filter(|(tn, _)| *tn == n).map(|(_, t)| t);
+    let sym = if q == Quantity::Velocity {
+        "v"
+    } else if train {
+        "n"
+    } else {
+        "ρ"
+    };
+    // Measured below the diagonal, theory above it (a covariance is symmetric).
+    let heat: Vec<f64> = match &th {
+        Some(t) => (0..n * n)
+            .map(|k| if k % n > k / n { t[k] } else { c[k] })
+            .collect(),
+        None => c.clone(),
+    };
+    // A near-diagonal matrix (ideal particles) would show only its diagonal: then the
+    // colour scale and the rows' y axis follow the off-diagonal entries instead.
+    let diag = (0..n).fold(0.0f64, |a, i| a.max(heat[i * n + i].abs()));
+    let off = (0..n * n)
+        .filter(|k| k / n != k % n)
+        .fold(0.0f64, |a, k| a.max(heat[k].abs()));
+    let dominated = off > 0.0 && off < 0.25 * diag;
+    let note = if dominated {
+        ", diagonal off scale"
+    } else {
+        ""
+    };
+    let halves = if th.is_some() {
+        ": measured i > j, theory i < j"
+    } else {
+        ""
+    };
+    let heat = Panel::Heat(HeatPanel {
+        title: format!("(c) ⟨δ{sym}ᵢδ{sym}ⱼ⟩{halves}{note}"),
+        n,
+        data: heat,
+        axis: if train { "train".into() } else { "cell".into() },
+        scale: dominated.then_some(off),
+    });
+    let mut d = XyPanel {
+        title: format!("(d) covariance rows ⟨δ{sym}ᵢ δ{sym}ⱼ⟩{note}"),
+        x_label: x_label.into(),
+        y_label: format!("⟨δ{sym}ᵢ δ{sym}ⱼ⟩"),
+        vlines,
+        ..Default::default()
+    };
+    let xs: Vec<f64> = if x.len() == n {
+        x.to_vec()
+    } else {
+        (1..=n).map(|i| i as f64).collect()
+    };
+    let rows = match regions {
+        Some(r) if r.len() == n => layout_rows(r),
+        _ => vec![n.div_ceil(2)],
+    };
+    for (k, &j) in rows.iter().enumerate() {
+        let color = ROW_COLORS[k % ROW_COLORS.len()];
+        let column = |m: &[f64]| -> Vec<f64> { (0..n).map(|i| m[i * n + (j - 1)]).collect() };
+        let mut y = column(&c);
+        let mut label = format!("j = {j}");
+        if dominated {
+            label += &format!(" (i = j: {})", draw::tick(y[j - 1]));
+            y[j - 1] = f64::NAN;
+        }
+        // Without a theory the measured points are joined, to follow a row by eye.
+        let style = if th.is_some() {
+            Style::Points
+        } else {
+            Style::PointsLine
+        };
+        d.series
+            .push(Series::new(label, xs.clone(), y, style, color));
+        if let Some(t) = &th {
+            let ty = column(t);
+            // With the diagonal off scale the line stops either side of it.
+            let parts = if dominated {
+                vec![(0, j - 1), (j, n)]
+            } else {
+                vec![(0, n)]
+            };
+            for (lo, hi) in parts.into_iter().filter(|(lo, hi)| hi > lo) {
+                let mut line = Series::new(
+                    "",
+                    xs[lo..hi].to_vec(),
+                    ty[lo..hi].to_vec(),
+                    Style::Line,
+                    color,
+                );
+                line.label = None;
+                d.series.push(line);
+            }
+        }
+    }
+    if th.is_some() {
+        // One legend entry for the theory lines, drawn in the rows' colours.
+        d.series.push(Series::new(
+            "lines: theory",
+            vec![],
+            vec![],
+            Style::Line,
+            C_REFERENCE,
+        ));
+    }
+    d.hlines.push((0.0, None));
+    [heat, Panel::Xy(d)]
 }
 
 /// Redraw a finished run folder: `density.png`/`.svg` from `density.csv`,
