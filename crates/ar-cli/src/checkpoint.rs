@@ -48,6 +48,9 @@ pub struct Meta {
     /// state.
     #[serde(default)]
     pub run_id: String,
+    /// The config file's name, for the plot titles (absent in older checkpoints).
+    #[serde(default)]
+    pub config_file: Option<String>,
 }
 
 impl Meta {
@@ -110,6 +113,7 @@ impl Meta {
             steps: shard.steps,
             checkpoint_every: None,
             run_id: String::new(),
+            config_file: None,
         }
     }
 

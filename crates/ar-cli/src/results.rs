@@ -155,6 +155,7 @@ pub(crate) fn run_files(
     res: &RunResult,
     th: &Result<Moments, TheoryError>,
     measures: &run::Measures,
+    config_file: Option<&str>,
 ) -> anyhow::Result<Files> {
     let m = sys.cells();
     let x = centres(sys);
@@ -165,10 +166,16 @@ pub(crate) fn run_files(
     f.text("density.csv", profile_csv(&x, &reg, &drows, true));
     f.matrix("density_cov", m, &cov_of(&res.density))?;
     f.matrix("density_cov_err", m, &res.density.covariance_errors())?;
+    if let Some(t) = t {
+        f.matrix("density_cov_theory", m, &t.cov)?;
+    }
     if let (Some(v), Some(vrows)) = (&res.velocity, &vrows) {
         f.text("velocity.csv", profile_csv(&x, &reg, vrows, true));
         f.matrix("velocity_cov", m, &cov_of(v))?;
         f.matrix("velocity_cov_err", m, &v.covariance_errors())?;
+        if let Some(tv) = t.and_then(|t| t.velocity.as_ref()) {
+            f.matrix("velocity_cov_theory", m, &tv.cov)?;
+        }
     }
     f.text(
         "structure_factor.csv",
@@ -194,6 +201,9 @@ pub(crate) fn run_files(
     }
     let agreement = agreement(&drows, vrows.as_deref(), res.density.batches().len());
     let mut summary = run_summary(cfg, sys, opt, res, th, agreement);
+    if let Some(c) = config_file {
+        summary["config_file"] = json!(c);
+    }
     crate::exclusion::outputs(&mut f, &mut summary, sys, measures, t);
     f.text(
         "summary.json",

@@ -69,6 +69,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 replicas: [opt.replicas.start, opt.replicas.end],
                 steps: opt.steps,
                 checkpoint_every,
+                config_file: config.file_name().map(|n| n.to_string_lossy().into()),
             };
             meta.save(&dir)?;
             (meta, sys, opt, dir, owner)
@@ -106,7 +107,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let what = "while the theory was computed (every replica had finished)";
         return Err(interrupted(&mut owner, what.into()));
     };
-    let files = run_files(&cfg, &sys, &opt, &res, &th, &measures)?;
+    let name = meta.config_file.as_deref();
+    let files = run_files(&cfg, &sys, &opt, &res, &th, &measures, name)?;
     owner.publish(&files, |d| {
         crate::plot::plot_run(d).context("drawing the plots")
     })?;
@@ -128,7 +130,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> anyhow::Result<()> 
     let cfg = &shard.config;
     let opt = Meta::of_shard(&shard).options(&sys, 1);
     let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
-    let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None)?;
+    let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None, None)?;
     owner.publish(&files, |d| {
         crate::plot::plot_run(d).context("drawing the plots")
     })?;

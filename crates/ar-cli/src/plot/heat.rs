@@ -1,25 +1,13 @@
 //! Drawing a [`HeatPanel`]: the matrix, row 1 at the top, and a diverging colour bar.
 
-use super::draw::{tick, HeatPanel, FONT};
+use super::font::FONT;
+use super::panel::{diverging, tick, HeatPanel};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-/// The diverging colour of `t` in `[-1, 1]`: blue, white, red.
-pub fn diverging(t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(-1.0, 1.0)
-    } else {
-        0.0
-    };
-    let (end, s) = if t < 0.0 {
-        ((49.0, 84.0, 170.0), -t)
-    } else {
-        ((180.0, 20.0, 40.0), t)
-    };
-    let mix = |a: f64, b: f64| (a + (b - a) * s).round() as u8;
-    RGBColor(mix(255.0, end.0), mix(255.0, end.1), mix(255.0, end.2))
-}
+/// The most squares drawn along a side.
+const MAX_SIDE: usize = 200;
 
 pub(crate) fn draw_heat<DB: DrawingBackend>(
     p: &HeatPanel,
@@ -53,14 +41,35 @@ pub(crate) fn draw_heat<DB: DrawingBackend>(
         .x_label_formatter(&|v| format!("{}", v.round()))
         .y_label_formatter(&|v| format!("{}", (-v).round()))
         .draw()?;
-    chart.draw_series((0..n).flat_map(|i| {
-        (0..n).map(move |j| {
-            let v = p.data.get(i * n + j).copied().unwrap_or(f64::NAN);
-            let (x, y) = ((j + 1) as f64, -((i + 1) as f64));
-            Rectangle::new(
-                [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)],
-                diverging(v / vmax).filled(),
-            )
+    // Beyond MAX_SIDE cells a side, each drawn square is the mean of a `b x b` block of
+    // entries (the picture cannot show more, and a million SVG rectangles weigh 90 MB).
+    let b = n.div_ceil(MAX_SIDE);
+    let blocks = n.div_ceil(b);
+    let block = |bi: usize, bj: usize| {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in bi * b..((bi + 1) * b).min(n) {
+            for j in bj * b..((bj + 1) * b).min(n) {
+                let v = p.data.get(i * n + j).copied().unwrap_or(f64::NAN);
+                if v.is_finite() {
+                    sum += v;
+                    count += 1;
+                }
+            }
+        }
+        if count > 0 {
+            sum / count as f64
+        } else {
+            f64::NAN
+        }
+    };
+    chart.draw_series((0..blocks).flat_map(|bi| {
+        (0..blocks).map(move |bj| {
+            let v = block(bi, bj);
+            let x0 = (bj * b) as f64 + 0.5;
+            let x1 = (((bj + 1) * b).min(n)) as f64 + 0.5;
+            let y0 = -((bi * b) as f64 + 0.5);
+            let y1 = -((((bi + 1) * b).min(n)) as f64 + 0.5);
+            Rectangle::new([(x0, y1), (x1, y0)], diverging(v / vmax).filled())
         })
     }))?;
     // Colour bar: the strip on the left third, its labels drawn beside it (inside the
