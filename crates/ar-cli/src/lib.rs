@@ -45,7 +45,6 @@ pub mod figure;
 pub mod limits;
 pub mod output;
 pub mod plan;
-pub mod plot;
 pub mod results;
 pub mod run;
 pub mod run_dir;

@@ -3,7 +3,7 @@
 use ar_cli::cli::Cli;
 use ar_cli::commands::dispatch;
 use ar_cli::figure;
-use ar_cli::plot::plot_run;
+use ar_plot::plot_run;
 use clap::Parser;
 use std::path::Path;
 
@@ -248,7 +248,7 @@ fn run_and_theory_write_structure_factors() {
     }
     // The trace is basis independent: sum_k S(k) = sum_i C_ii.
     let text = std::fs::read_to_string(th.join("density.csv")).unwrap();
-    let table = ar_cli::plot::data::Table::parse(&text).unwrap();
+    let table = ar_plot::data::Table::parse(&text).unwrap();
     let col = if table.has("var") {
         "var"
     } else {

@@ -27,8 +27,10 @@
 //!                   └───────┬──────────┘                   │
 //!                      ar-coupling    Hybrid<P, C>: the one coupler, books, SystemRun
 //!                           │                              │
-//!                      ar-driver      replicas, observers, checkpoints, interrupts
-//!                           └──────────────┬───────────────┘
+//!                      ar-driver      replicas, observers, checkpoints, interrupts, health
+//!                           ├──────────────────┐           │
+//!                           │               ar-plot        │   PNG/SVG of run folders, panels
+//!                           └─────────┬────────┴───────────┘
 //!                  ar-cli (arsim) and ar-python (import arsim): front ends that translate
 //! ```
 //!

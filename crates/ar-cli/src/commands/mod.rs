@@ -44,7 +44,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Plot { dir } => {
-            crate::plot::plot_run(&dir)?;
+            ar_plot::plot_run(&dir)?;
             println!("plots written to {}", dir.display());
             Ok(())
         }

@@ -110,7 +110,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let name = meta.config_file.as_deref();
     let files = run_files(&cfg, &sys, &opt, &res, &th, &measures, name)?;
     owner.publish(&files, |d| {
-        crate::plot::plot_run(d).context("drawing the plots")
+        ar_plot::plot_run(d).context("drawing the plots")
     })?;
     // The results are in place: the saved states are no longer needed.
     std::fs::remove_dir_all(&ck_dir).with_context(|| format!("removing {}", ck_dir.display()))?;
@@ -132,7 +132,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> anyhow::Result<()> 
     let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
     let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None, None)?;
     owner.publish(&files, |d| {
-        crate::plot::plot_run(d).context("drawing the plots")
+        ar_plot::plot_run(d).context("drawing the plots")
     })?;
     report_run(out, &shard.result, &th);
     Ok(())

@@ -22,11 +22,11 @@
 use super::lagged::{self, dense_lags, measured, Point};
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
-use crate::plot::draw::{
-    Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_REFERENCE, C_THEORY2,
-};
 use crate::theory;
 use anyhow::anyhow;
+use ar_plot::draw::{
+    Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_REFERENCE, C_THEORY2,
+};
 use plotters::style::RGBColor;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -269,7 +269,7 @@ pub fn dynamics(out: &Path, quick: bool) -> anyhow::Result<()> {
         ));
         for (n, (i, j), color) in [
             (0, (pi, pj), C_MEASURED),
-            (1, (pj, pi), crate::plot::draw::C_THEORY),
+            (1, (pj, pi), ar_plot::draw::C_THEORY),
         ] {
             let pts = lags
                 .iter()

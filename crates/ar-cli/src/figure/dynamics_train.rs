@@ -23,11 +23,9 @@
 use super::lagged::{self, dense_lags, measured, Point};
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
-use crate::plot::draw::{
-    Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY2,
-};
 use crate::theory;
 use anyhow::{anyhow, Context};
+use ar_plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY2};
 use plotters::style::RGBColor;
 use serde_json::json;
 use std::fmt::Write as _;

@@ -19,9 +19,9 @@
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
 use crate::output::write_atomic;
-use crate::plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_THEORY, C_THEORY2};
 use crate::theory;
 use anyhow::Context;
+use ar_plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_THEORY, C_THEORY2};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -4,10 +4,10 @@
 
 use super::{Ran, Shipped};
 use crate::output::write_atomic;
-use crate::plot::draw::Figure;
-use crate::plot::draw::{Series, Style};
 use crate::run;
 use anyhow::Context;
+use ar_plot::draw::Figure;
+use ar_plot::draw::{Series, Style};
 use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::Path;

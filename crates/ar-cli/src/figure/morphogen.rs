@@ -17,10 +17,8 @@
 use super::bounds::{exact, CellStats};
 use super::{shipped, Ran, Shipped};
 use crate::output::write_atomic;
-use crate::plot::draw::{
-    Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_REFERENCE,
-};
 use anyhow::Context;
+use ar_plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_REFERENCE};
 use serde_json::json;
 use std::path::Path;
 

@@ -18,10 +18,10 @@
 use super::bounds::{exact, CellStats};
 use super::{shipped, Ran, Shipped};
 use crate::output::write_atomic;
-use crate::plot::draw::{
+use anyhow::Context;
+use ar_plot::draw::{
     Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY, C_THEORY2,
 };
-use anyhow::Context;
 use serde_json::json;
 use std::path::Path;
 

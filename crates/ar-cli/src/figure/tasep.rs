@@ -15,8 +15,8 @@
 use super::exclusion_run::Measured;
 use super::{shipped, Shipped};
 use crate::output::write_atomic;
-use crate::plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY};
 use anyhow::Context;
+use ar_plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_MEASURED2, C_THEORY};
 use serde_json::json;
 use std::path::Path;
 

@@ -25,8 +25,8 @@
 use super::{shipped, Ran, Shipped};
 use crate::config::System;
 use crate::output::write_atomic;
-use crate::plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_THEORY, C_THEORY2};
 use anyhow::{anyhow, Context};
+use ar_plot::draw::{Figure, Panel, Series, Style, XyPanel, C_MEASURED, C_THEORY, C_THEORY2};
 use ar_theory::train::{linear_noise, theory as exact_theory, TrainMoments};
 use serde_json::json;
 use std::fmt::Write as _;

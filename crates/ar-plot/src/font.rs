@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 /// font libraries are needed).
 pub const FONT: &str = "DejaVu Sans Mono";
 
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSansMono.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
 
 /// Register the embedded font with plotters (once per process; later calls are free).
 ///

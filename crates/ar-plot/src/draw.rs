@@ -7,8 +7,8 @@
 
 use super::font::PngText;
 use super::{heat, xy};
-use crate::output::write_atomic;
 use anyhow::{anyhow, Context};
+use ar_driver::write_atomic;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

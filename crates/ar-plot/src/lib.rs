@@ -26,6 +26,8 @@
 //! panels written as PNG and SVG, and the one path the figure code imports from); this file
 //! (the run plots). `data` reads the run's CSV files.
 
+#![deny(missing_docs)]
+
 pub mod data;
 pub mod draw;
 mod font;
