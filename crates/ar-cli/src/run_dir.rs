@@ -248,18 +248,67 @@ impl RunDir {
             std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
         }
         extra(&staging.0)?;
+        staging.move_into(&self.dir, |n| n == "summary.json")
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        self.release();
+    }
+}
+
+/// A staging folder, removed with everything in it when dropped: results are written
+/// there and then moved into their folder together.
+pub struct Staging(PathBuf);
+
+impl Staging {
+    /// A fresh staging folder `.staging-PID` of this process inside `dir` (created if
+    /// missing), after removing those of processes that no longer run.
+    ///
+    /// # Errors
+    /// I/O failures.
+    pub fn create(dir: &Path) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for e in std::fs::read_dir(dir)? {
+            let p = e?.path();
+            let pid = file_name(&p)
+                .strip_prefix(STAGING)
+                .and_then(|r| r.parse::<u32>().ok());
+            if pid.is_some_and(|pid| pid != std::process::id() && !alive(pid)) {
+                remove(&p)?;
+            }
+        }
+        let s = Staging(dir.join(format!("{STAGING}{}", std::process::id())));
+        if s.0.exists() {
+            remove(&s.0)?;
+        }
+        std::fs::create_dir(&s.0).with_context(|| format!("creating {}", s.0.display()))?;
+        Ok(s)
+    }
+
+    /// The folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    /// Move every finished file into `dir`, those for which `last` holds after the others.
+    ///
+    /// # Errors
+    /// The first rename that failed; the files already moved in are removed again.
+    pub fn move_into(&self, dir: &Path, last: impl Fn(&str) -> bool) -> anyhow::Result<()> {
         let mut names = Vec::new();
-        for e in std::fs::read_dir(&staging.0)? {
+        for e in std::fs::read_dir(&self.0)? {
             let n = file_name(&e?.path());
             if !is_temporary(&n) {
                 names.push(n);
             }
         }
-        names.sort_by_key(|n| (n == "summary.json", n.clone()));
+        names.sort_by_key(|n| (last(n), n.clone()));
         let mut moved: Vec<PathBuf> = Vec::new();
         for n in &names {
-            let to = self.dir.join(n);
-            if let Err(e) = std::fs::rename(staging.0.join(n), &to) {
+            let to = dir.join(n);
+            if let Err(e) = std::fs::rename(self.0.join(n), &to) {
                 for m in &moved {
                     let _ = std::fs::remove_file(m);
                 }
@@ -272,15 +321,6 @@ impl RunDir {
         Ok(())
     }
 }
-
-impl Drop for RunDir {
-    fn drop(&mut self) {
-        self.release();
-    }
-}
-
-/// A staging folder, removed with everything in it when dropped.
-struct Staging(PathBuf);
 
 impl Drop for Staging {
     fn drop(&mut self) {

@@ -72,6 +72,10 @@ fn no_temporaries(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().into_string().unwrap();
         assert!(!name.contains(".tmp-"), "temporary file left: {name}");
+        assert!(
+            !name.starts_with(".staging-"),
+            "staging folder left: {name}"
+        );
     }
 }
 

@@ -250,17 +250,22 @@ pub fn figure(which: Figure, out: &Path, quick: bool) -> anyhow::Result<()> {
     let name = which.name();
     let start = std::time::Instant::now();
     println!("{name}: {} variant", if quick { "quick" } else { "full" });
+    // Everything is drawn in a staging folder and moved in at the end, the summary last: a
+    // failed or interrupted figure leaves the folder as it was.
+    let staging = crate::run_dir::Staging::create(out)?;
+    let dir = staging.path();
     match which {
-        Figure::Fig3 => fig3::fig3(out, quick)?,
-        Figure::Fig6 => train::fig6(out, quick)?,
-        Figure::Fig7 => train::fig7(out, quick)?,
-        Figure::Dynamics => dynamics::dynamics(out, quick)?,
-        Figure::DynamicsTrain => dynamics_train::dynamics_train(out, quick)?,
-        Figure::Morphogen => morphogen::morphogen(out, quick)?,
-        Figure::Periodic => periodic::periodic(out, quick)?,
-        Figure::Tasep => tasep::tasep(out, quick)?,
-        Figure::Shock => shock::shock(out, quick)?,
+        Figure::Fig3 => fig3::fig3(dir, quick)?,
+        Figure::Fig6 => train::fig6(dir, quick)?,
+        Figure::Fig7 => train::fig7(dir, quick)?,
+        Figure::Dynamics => dynamics::dynamics(dir, quick)?,
+        Figure::DynamicsTrain => dynamics_train::dynamics_train(dir, quick)?,
+        Figure::Morphogen => morphogen::morphogen(dir, quick)?,
+        Figure::Periodic => periodic::periodic(dir, quick)?,
+        Figure::Tasep => tasep::tasep(dir, quick)?,
+        Figure::Shock => shock::shock(dir, quick)?,
     }
+    staging.move_into(out, |n| n.ends_with("summary.json"))?;
     println!(
         "{name}: written to {} in {:.1} s",
         out.display(),
