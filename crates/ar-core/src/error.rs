@@ -9,4 +9,10 @@ pub enum CoreError {
     /// The domain length must be a positive finite number.
     #[error("grid.length = {0} must be positive and finite")]
     BadLength(f64),
+    /// Bytes that are not a `.npy` array this workspace reads ([`crate::npy`]).
+    #[error("not a .npy array of little-endian f64 or u64 in C order: {reason}")]
+    Npy {
+        /// What is wrong.
+        reason: String,
+    },
 }

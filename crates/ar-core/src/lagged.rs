@@ -13,7 +13,9 @@ use serde::{Deserialize, Serialize};
 pub struct LagCorrelations {
     dim: usize,
     lags: Vec<usize>,
-    /// The last `max_lag + 1` observations, row-major, and whether each was valid.
+    /// The last `max_lag + 1` observations, row-major, and whether each was valid (beside
+    /// the document inside [`crate::npy::split`]).
+    #[serde(with = "crate::npy::vec_f64")]
     ring: Vec<f64>,
     valid: Vec<bool>,
     steps: u64,

@@ -12,6 +12,7 @@
 //!   through which the coupler drives any particle or continuum method over a block of cells,
 //!   generic over the [`Conserved`] quantity (`f64` mass, or [`MassMomentum`] for trains);
 //! - [`stats`]: online means and full covariances, mergeable, with batch-means errors;
+//! - [`npy`]: their large arrays as `.npy` files beside a JSON document, bit for bit;
 //! - [`seed`]: the portable generator and the per-replica, per-component streams;
 //! - [`system`]: the validated description of a whole system, which the coupler builds a
 //!   simulation from and the theory builds the exact moments from.
@@ -57,6 +58,7 @@ pub mod grid;
 mod lagged;
 mod method;
 pub mod normal;
+pub mod npy;
 pub mod seed;
 pub mod significance;
 mod spectrum;
