@@ -209,7 +209,7 @@ pub(crate) fn run_files(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
     );
-    f.text("shard.json", serde_json::to_string(&shard(cfg, opt, res))?);
+    f.0.extend(shard(cfg, opt, res).files());
     Ok(f)
 }
 

@@ -10,8 +10,9 @@
 //!   next claim takes over.
 //! - **A clean start.** Under the lock, the temporary files of earlier processes (staging
 //!   folders `.staging-PID`, `.NAME.tmp-PID` files here and in `checkpoint/`) are removed.
-//!   A fresh run refuses a folder holding files arsim writes (results, plots, `shard.json`,
-//!   `checkpoint/`) unless forced, and forcing removes exactly those, never other files.
+//!   A fresh run refuses a folder holding files arsim writes (results, plots, `shard.json`
+//!   and its `shard-NAME.npy` arrays, `checkpoint/`) unless forced, and forcing removes
+//!   exactly those, never other files.
 //! - **All at once.** [`RunDir::publish`] writes the whole result set into the staging
 //!   folder, then renames the files into the run folder, `summary.json` last (a folder with
 //!   a `summary.json` holds a complete set); a failure removes the staging folder and any
@@ -21,7 +22,8 @@
 //!   replicas, steps); it is stored in `meta.json` and in every replica state, so an edited
 //!   `meta.json` or a state of another run is refused before anything runs. A shard
 //!   ([`crate::shard`]) carries a digest of its own contents and is checked against the
-//!   replica count its statistics hold. The hashes detect edits and mix-ups, not forgery.
+//!   replica count its statistics hold; it lists its array files with their digests. The
+//!   hashes detect edits and mix-ups, not forgery.
 //!
 //! For tests, `ARSIM_FAIL_WRITE_AFTER=N` makes [`RunDir::publish`] fail with an I/O error
 //! after writing `N` result files into the staging folder. It is compiled into every build
@@ -40,15 +42,7 @@ pub const LOCK: &str = ".arsim.lock";
 /// moved in.
 pub const STAGING: &str = ".staging-";
 
-/// FNV-1a, 64 bits, as 16 hex digits: stable across platforms and releases.
-pub fn fnv1a(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
+pub use ar_core::npy::fnv1a;
 
 /// How a folder is claimed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -335,7 +329,8 @@ fn remove(p: &Path) -> anyhow::Result<()> {
     r.with_context(|| format!("removing {}", p.display()))
 }
 
-/// Whether arsim writes a file of this name into a run folder (results, plots, shard).
+/// Whether arsim writes a file of this name into a run folder (results, plots, `shard.json`
+/// and its arrays `shard-NAME.npy`).
 pub fn is_result_file(n: &str) -> bool {
     if n == "summary.json" || n == "shard.json" {
         return true;
@@ -343,6 +338,9 @@ pub fn is_result_file(n: &str) -> bool {
     let Some((stem, ext)) = n.rsplit_once('.') else {
         return false;
     };
+    if stem.starts_with("shard-") && ext == "npy" {
+        return true;
+    }
     let ours = [
         "density",
         "velocity",
@@ -380,6 +378,7 @@ mod tests {
         for n in [
             "summary.json",
             "shard.json",
+            "shard-stats0-m2.npy",
             "density.csv",
             "density_cov.npy",
             "density_lag10.csv",
@@ -396,6 +395,8 @@ mod tests {
             "densityx.csv",
             "config.toml",
             "my.csv",
+            "shard-0",
+            "shard-x.json",
         ] {
             assert!(!is_result_file(n), "{n}");
         }

@@ -1,17 +1,36 @@
-//! `shard.json`: everything needed to merge a run with others over other replica slices,
-//! sealed with a digest, and the merge that checks and combines shards.
+//! `shard.json` and its arrays: everything needed to merge a run with others over other
+//! replica slices, sealed with digests, and the merge that checks and combines shards.
+//!
+//! A shard is `shard.json`, a small JSON document (version, format, config, seed, replica
+//! range, steps, the scalar counters and mass books of the statistics), and beside it one
+//! `.npy` file per large array of the statistics ([`ar_core::npy`]): `shard-statsK-m2.npy`
+//! (the centred second moments of the `B` batches of statistics `K`, `B x M x M` `f64`),
+//! `shard-statsK-means.npy` (`B x M`), and `shard-arrayK.npy` for other arrays (the lag
+//! ring). Statistics are numbered in the order the run result holds them: densities,
+//! velocities, each lag's densities and velocities, the spectrum. `shard.json` lists every
+//! array file with its type, shape, length and [`fnv1a`] digest, and carries a digest of
+//! its own contents, so an edited, truncated, missing or swapped file is refused by name.
+//!
+//! In memory (the Python package's workers) a shard is one blob ([`Shard::to_bytes`]): the
+//! bytes of `shard.json` followed by its array files in the order it lists them.
 
 use crate::config::{Config, ConfigError, System};
 use crate::run::RunResult;
 use crate::run_dir::fnv1a;
+use ar_core::npy;
 use ar_driver::Plan;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
-/// Format of `shard.json`: 1 adds the digest and this field.
-pub const SHARD_FORMAT: u32 = 1;
+/// Format of `shard.json`: 2 puts the large arrays into `.npy` files beside it; 1 added
+/// the digest and this field.
+pub const SHARD_FORMAT: u32 = 2;
 
-/// Everything needed to merge a run with others: written as `shard.json` by every run.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+/// Everything needed to merge a run with others: written as `shard.json` and its array
+/// files by every run.
+#[derive(Debug, Clone)]
 pub struct Shard {
     /// arsim version that wrote it.
     pub version: String,
@@ -25,15 +44,86 @@ pub struct Shard {
     pub steps: u64,
     /// The raw statistics (batches), mergeable.
     pub result: RunResult,
-    /// Layout of this file ([`SHARD_FORMAT`]; absent, read as 0, before it).
-    #[serde(default)]
+    /// Layout of the files ([`SHARD_FORMAT`]).
     pub format: u32,
-    /// Digest of the other fields (`Shard::seal`), checked by `merge`.
-    #[serde(default)]
+    /// The digest of the `shard.json` it was read from (empty for a shard made in memory).
+    pub digest: String,
+    /// [`Shard::result_digest`], once computed (or read).
+    statistics: OnceLock<String>,
+}
+
+/// An array file of a shard, as `shard.json` lists it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArrayFile {
+    /// The file beside `shard.json`: `shard-NAME.npy`.
+    pub file: String,
+    /// The array's name in the statistics (`stats0-m2`).
+    pub name: String,
+    /// Numpy type: `<f8` or `<u8`.
+    pub dtype: String,
+    /// Extent of each axis.
+    pub shape: Vec<usize>,
+    /// Length of the file in bytes.
+    pub bytes: u64,
+    /// [`fnv1a`] of the file.
     pub digest: String,
 }
 
-/// The mergeable record of a run (`shard.json`).
+/// `shard.json` as written: the statistics with their large arrays replaced by names.
+#[derive(Serialize, Deserialize)]
+struct Head {
+    version: String,
+    format: u32,
+    config: Config,
+    seed: u64,
+    replicas: [u64; 2],
+    steps: u64,
+    result: serde_json::Value,
+    arrays: Vec<ArrayFile>,
+    digest: String,
+}
+
+impl Head {
+    /// The digest of its contents (the head with an empty digest).
+    fn content_digest(&mut self) -> String {
+        let d = std::mem::take(&mut self.digest);
+        let h = fnv1a(
+            serde_json::to_string(self)
+                .expect("a shard head serializes")
+                .as_bytes(),
+        );
+        self.digest = d;
+        h
+    }
+
+    /// [`fnv1a`] of the statistics: the document and the digests of its arrays.
+    fn statistics_digest(&self) -> String {
+        let mut s = serde_json::to_string(&self.result).expect("statistics serialize");
+        for a in &self.arrays {
+            s.push_str(&a.digest);
+        }
+        fnv1a(s.as_bytes())
+    }
+}
+
+/// What every shard file opens with, read first so that a shard of another format is
+/// refused before its layout is interpreted.
+#[derive(Deserialize)]
+struct Stamp {
+    #[serde(default)]
+    version: String,
+    #[serde(default)]
+    format: u32,
+}
+
+/// A shard as files: `shard.json`'s bytes and the array files in the order it lists them.
+struct Encoded {
+    head: Head,
+    json: Vec<u8>,
+    arrays: Vec<(String, Vec<u8>)>,
+}
+
+/// The mergeable record of a run (`shard.json` and its arrays).
 pub fn shard(cfg: &Config, opt: &Plan, res: &RunResult) -> Shard {
     Shard {
         version: env!("CARGO_PKG_VERSION").into(),
@@ -42,74 +132,245 @@ pub fn shard(cfg: &Config, opt: &Plan, res: &RunResult) -> Shard {
         replicas: [opt.replicas.start, opt.replicas.end],
         steps: opt.steps,
         result: res.clone(),
-        format: 0,
+        format: SHARD_FORMAT,
         digest: String::new(),
+        statistics: OnceLock::new(),
     }
-    .seal()
 }
 
 impl Shard {
-    /// The digest of the shard's contents (the shard with an empty digest).
-    fn content_digest(&self) -> String {
-        let mut s = self.clone();
-        s.digest = String::new();
-        fnv1a(
-            serde_json::to_string(&s)
-                .expect("a shard serializes")
-                .as_bytes(),
-        )
+    fn encode(&self) -> Encoded {
+        let (result, arrays) = npy::split(|| serde_json::to_value(&self.result));
+        let result = result.expect("statistics serialize");
+        let arrays: Vec<(ArrayFile, Vec<u8>)> = arrays
+            .into_iter()
+            .map(|(name, a)| {
+                let bytes = a.encode();
+                let f = ArrayFile {
+                    file: format!("shard-{name}.npy"),
+                    name,
+                    dtype: a.dtype().into(),
+                    shape: a.shape,
+                    bytes: bytes.len() as u64,
+                    digest: fnv1a(&bytes),
+                };
+                (f, bytes)
+            })
+            .collect();
+        let mut head = Head {
+            version: self.version.clone(),
+            format: self.format,
+            config: self.config.clone(),
+            seed: self.seed,
+            replicas: self.replicas,
+            steps: self.steps,
+            result,
+            arrays: arrays.iter().map(|(f, _)| f.clone()).collect(),
+            digest: String::new(),
+        };
+        head.digest = head.content_digest();
+        let json = serde_json::to_vec(&head).expect("a shard head serializes");
+        let arrays = arrays.into_iter().map(|(f, b)| (f.file, b)).collect();
+        Encoded { head, json, arrays }
     }
 
-    /// Set the format and the digest: call last, before writing.
-    pub fn seal(mut self) -> Self {
-        self.format = SHARD_FORMAT;
-        self.digest = self.content_digest();
-        self
+    /// The files of the shard: its arrays (`shard-NAME.npy`), then `shard.json`.
+    pub fn files(&self) -> Vec<(String, Vec<u8>)> {
+        let e = self.encode();
+        let _ = self.statistics.set(e.head.statistics_digest());
+        let mut out = e.arrays;
+        out.push(("shard.json".into(), e.json));
+        out
     }
 
-    /// Check a shard read from `path`: this arsim's version and format, its digest, and
-    /// a replica range that matches the replicas its statistics hold.
+    /// The shard as one blob: the bytes of `shard.json`, then its array files in the order
+    /// it lists them (what the Python package hands between workers; [`parse_shard_bytes`]
+    /// reads it).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let e = self.encode();
+        let _ = self.statistics.set(e.head.statistics_digest());
+        let mut out = e.json;
+        for (_, b) in &e.arrays {
+            out.extend_from_slice(b);
+        }
+        out
+    }
+
+    /// Check the replica range of a shard read from `path` against the replicas its
+    /// statistics hold (its version, format and digests are checked as it is read).
     ///
     /// # Errors
-    /// [`ConfigError`] naming the file and what does not match.
+    /// [`ConfigError`] naming the file.
     pub fn verify(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |why: String| {
-            ConfigError(format!(
-                "shard {}: {why}; refusing to merge",
-                path.display()
-            ))
-        };
-        let version = env!("CARGO_PKG_VERSION");
-        if self.format != SHARD_FORMAT || self.version != version {
-            return Err(bad(format!(
-                "written by arsim {} in shard format {}, this arsim {version} merges format {SHARD_FORMAT}",
-                self.version, self.format
-            )));
-        }
-        if self.digest != self.content_digest() {
-            return Err(bad(
-                "its contents do not match its digest (the file was edited)".into(),
-            ));
-        }
         let [a, b] = self.replicas;
         let held = self.result.balances.len() as u64;
         if a >= b || b - a != held {
-            return Err(bad(format!(
-                "replicas {a}..{b} but its statistics hold {held} replicas"
+            return Err(ConfigError(format!(
+                "shard {}: replicas {a}..{b} but its statistics hold {held} replicas; refusing to merge",
+                path.display()
             )));
         }
         Ok(())
     }
 
-    /// [`fnv1a`] of the statistics alone: equal for a copy of a shard under another name or
-    /// replica range.
+    /// [`fnv1a`] of the statistics alone (the document and the digests of its arrays):
+    /// equal for a copy of a shard under another name or replica range.
     pub fn result_digest(&self) -> String {
-        fnv1a(
-            serde_json::to_string(&self.result)
-                .expect("statistics serialize")
-                .as_bytes(),
-        )
+        self.statistics
+            .get_or_init(|| self.encode().head.statistics_digest())
+            .clone()
     }
+}
+
+/// Read a shard from `json` (the bytes of `shard.json`, `name` says where it came from) and
+/// `fetch`, which gives the bytes of each array file it lists: check the version and format,
+/// the digest of `shard.json`, the length, digest, type and shape of every array, and the
+/// replica range ([`Shard::verify`]).
+fn decode<'a>(
+    name: &Path,
+    json: &[u8],
+    mut fetch: impl FnMut(&ArrayFile) -> Result<Cow<'a, [u8]>, ConfigError>,
+) -> Result<Shard, ConfigError> {
+    let bad = |why: String| {
+        ConfigError(format!(
+            "shard {}: {why}; refusing to merge",
+            name.display()
+        ))
+    };
+    let not_shard = |e: serde_json::Error| {
+        ConfigError(format!("shard {} is not a shard file: {e}", name.display()))
+    };
+    let stamp: Stamp = serde_json::from_slice(json).map_err(not_shard)?;
+    let version = env!("CARGO_PKG_VERSION");
+    if stamp.format != SHARD_FORMAT || stamp.version != version {
+        return Err(bad(format!(
+            "written by arsim {} in shard format {}, this arsim {version} merges format {SHARD_FORMAT} (statistics in .npy files beside shard.json): run that shard again with this arsim",
+            stamp.version, stamp.format
+        )));
+    }
+    let mut head: Head = serde_json::from_slice(json).map_err(not_shard)?;
+    let own = head.content_digest();
+    if head.digest != own {
+        return Err(bad(
+            "its contents do not match its digest (the file was edited)".into(),
+        ));
+    }
+    let mut arrays = Vec::with_capacity(head.arrays.len());
+    for f in &head.arrays {
+        let bytes = fetch(f)?;
+        let file = |why: String| bad(format!("array file {}: {why}", f.file));
+        if bytes.len() as u64 != f.bytes || fnv1a(&bytes) != f.digest {
+            return Err(file(format!(
+                "{} bytes that do not match the {} bytes and digest shard.json lists (the file was edited, truncated or replaced)",
+                bytes.len(),
+                f.bytes
+            )));
+        }
+        let a = npy::Array::decode(&bytes).map_err(|e| file(e.to_string()))?;
+        if a.dtype() != f.dtype || a.shape != f.shape {
+            return Err(file(format!(
+                "{} of shape {:?}, shard.json lists {} of shape {:?}",
+                a.dtype(),
+                a.shape,
+                f.dtype,
+                f.shape
+            )));
+        }
+        arrays.push((f.name.clone(), a));
+    }
+    let statistics = head.statistics_digest();
+    let value = std::mem::take(&mut head.result);
+    let result: RunResult = npy::joined(arrays, || serde_json::from_value(value))
+        .map_err(|e| bad(format!("damaged statistics: {e}")))?;
+    let s = Shard {
+        version: head.version,
+        config: head.config,
+        seed: head.seed,
+        replicas: head.replicas,
+        steps: head.steps,
+        result,
+        format: head.format,
+        digest: head.digest,
+        statistics: OnceLock::from(statistics),
+    };
+    s.verify(name)?;
+    Ok(s)
+}
+
+/// Read and check the shard in folder `dir`: `shard.json` and the array files it lists
+/// (see [`Shard`]).
+///
+/// # Errors
+/// [`ConfigError`] (one line naming the file) for a missing, unreadable, edited or
+/// truncated file, another version or format, or a replica range its statistics do not
+/// hold.
+pub fn read_shard(dir: &Path) -> Result<Shard, ConfigError> {
+    let p = dir.join("shard.json");
+    let json = std::fs::read(&p)
+        .map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
+    decode(&p, &json, |f| {
+        let a = dir.join(&f.file);
+        if f.file.contains(['/', '\\']) || f.file.starts_with('.') {
+            return Err(ConfigError(format!(
+                "shard {}: array file {:?} is not a file name; refusing to merge",
+                p.display(),
+                f.file
+            )));
+        }
+        std::fs::read(&a).map(Cow::Owned).map_err(|e| {
+            ConfigError(format!(
+                "cannot read shard array {}: {e}; refusing to merge",
+                a.display()
+            ))
+        })
+    })
+}
+
+/// Read and check a shard blob ([`Shard::to_bytes`]; `name` says where it came from in the
+/// errors): as [`read_shard`], with the array files taken in turn from after `shard.json`.
+///
+/// # Errors
+/// As [`read_shard`], and for a blob cut short or with bytes left over.
+pub fn parse_shard_bytes(name: &Path, bytes: &[u8]) -> Result<Shard, ConfigError> {
+    let mut values =
+        serde_json::Deserializer::from_slice(bytes).into_iter::<serde::de::IgnoredAny>();
+    if let Some(Err(e)) = values.next() {
+        return Err(ConfigError(format!(
+            "shard {} is not a shard file: {e}",
+            name.display()
+        )));
+    }
+    let end = values.byte_offset();
+    let (json, mut rest) = bytes.split_at(end);
+    while let [b, tail @ ..] = rest {
+        if !b.is_ascii_whitespace() {
+            break;
+        }
+        rest = tail;
+    }
+    let s = decode(name, json, |f| {
+        let n = usize::try_from(f.bytes).unwrap_or(usize::MAX);
+        if rest.len() < n {
+            return Err(ConfigError(format!(
+                "shard {}: array file {} is cut short ({} of {} bytes); refusing to merge",
+                name.display(),
+                f.file,
+                rest.len(),
+                f.bytes
+            )));
+        }
+        let (a, tail) = rest.split_at(n);
+        rest = tail;
+        Ok(Cow::Borrowed(a))
+    })?;
+    if !rest.is_empty() {
+        return Err(ConfigError(format!(
+            "shard {}: {} bytes after its last array; refusing to merge",
+            name.display(),
+            rest.len()
+        )));
+    }
+    Ok(s)
 }
 
 /// Refuse `shard` (read from `dir`) when its statistics equal those of a shard read before:
@@ -184,31 +445,16 @@ pub fn check_merge_folders(shards: &[PathBuf], out: &Path) -> Result<(), ConfigE
 /// Read shard folders and merge them in replica order.
 ///
 /// # Errors
-/// [`ConfigError`] for unreadable shards, shards of different configs, seeds or step counts,
-/// and replica ranges that overlap or leave gaps.
+/// [`ConfigError`] for unreadable shards ([`read_shard`]), shards of different configs,
+/// seeds or step counts, and replica ranges that overlap or leave gaps.
 pub fn merge_shards(dirs: &[PathBuf]) -> Result<(Shard, System), ConfigError> {
     let mut shards = Vec::new();
     for d in dirs {
-        let p = d.join("shard.json");
-        let text = std::fs::read_to_string(&p)
-            .map_err(|e| ConfigError(format!("cannot read shard {}: {e}", p.display())))?;
-        let s = parse_shard(&p, &text)?;
+        let s = read_shard(d)?;
         refuse_copies(&shards, d, &s)?;
         shards.push((d.clone(), s));
     }
     merge_shard_set(shards)
-}
-
-/// Parse and check the text of a `shard.json` (`name` says where it came from in the
-/// error): its version, format and digest ([`Shard::verify`]).
-///
-/// # Errors
-/// [`ConfigError`] if it is not a shard file or fails its checks.
-pub fn parse_shard(name: &Path, text: &str) -> Result<Shard, ConfigError> {
-    let s: Shard = serde_json::from_str(text)
-        .map_err(|e| ConfigError(format!("shard {} is not a shard file: {e}", name.display())))?;
-    s.verify(name)?;
-    Ok(s)
 }
 
 /// Merge named shards in replica order (what `arsim merge` does once it has read them).
@@ -254,9 +500,106 @@ pub fn merge_shard_set(mut shards: Vec<(PathBuf, Shard)>) -> Result<(Shard, Syst
     let sys = first.config.resolve()?;
     let mut it = shards.into_iter().map(|(_, s)| s);
     let mut merged = it.next().expect("at least one shard");
+    // Neither the digests of the first shard nor its statistics describe the merge.
+    merged.digest.clear();
+    merged.statistics = OnceLock::new();
     for s in it {
         merged.replicas[1] = s.replicas[1];
         merged.result.absorb(s.result);
     }
     Ok((merged, sys))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ar_core::stats::CovarianceStats;
+
+    fn sample() -> Shard {
+        let cfg = crate::config::parse(
+            "[grid]\ncells = 3\n[physics]\nmodel = \"diffusion\"\n[method]\nparticle = \"none\"\ncontinuum = \"stochastic\"\n[time]\ndt_fraction = 0.1\nsteps = 40\n",
+        )
+        .unwrap();
+        let mut density = CovarianceStats::new(3, 4);
+        for t in 0..20 {
+            density.push(&[t as f64, (t * t) as f64 / 7.0, -0.0]);
+        }
+        density.finish();
+        let res = RunResult {
+            density,
+            velocity: None,
+            lagged: None,
+            balances: vec![Default::default()],
+            negative_events: 3,
+            invalid_samples: 0,
+            spectrum: None,
+            wall_seconds: 0.1,
+        };
+        shard(&cfg, &Plan::default().with_replicas(0..1), &res)
+    }
+
+    fn refused(bytes: &[u8], needle: &str) {
+        let e = parse_shard_bytes(Path::new("#0"), bytes).unwrap_err().0;
+        assert!(e.contains(needle), "{e}");
+        assert!(!e.contains('\n'), "one line: {e}");
+    }
+
+    #[test]
+    fn a_blob_is_shard_json_and_its_arrays_and_reads_back_exactly() {
+        let sh = sample();
+        let blob = sh.to_bytes();
+        let files = sh.files();
+        let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "shard-stats0-means.npy",
+                "shard-stats0-m2.npy",
+                "shard.json"
+            ]
+        );
+        let mut joined = files[2].1.clone();
+        joined.extend(files[..2].iter().flat_map(|(_, b)| b.iter().copied()));
+        assert_eq!(blob, joined);
+        let back = parse_shard_bytes(Path::new("#0"), &blob).unwrap();
+        let json = |r: &RunResult| serde_json::to_string(r).unwrap();
+        assert_eq!(json(&back.result), json(&sh.result));
+        assert_eq!(back.result_digest(), sh.result_digest());
+        // A newline between shard.json and the arrays is allowed.
+        let (h, a) = blob.split_at(files[2].1.len());
+        let spaced = [h, b"\n", a].concat();
+        assert!(parse_shard_bytes(Path::new("#0"), &spaced).is_ok());
+    }
+
+    #[test]
+    fn damaged_blobs_are_refused_in_one_line() {
+        let blob = sample().to_bytes();
+        refused(&blob[..blob.len() - 1], "is cut short");
+        refused(&[&blob[..], b"x"].concat(), "bytes after its last array");
+        let mut flipped = blob.clone();
+        let n = flipped.len();
+        flipped[n - 5] ^= 0x10;
+        refused(&flipped, "array file shard-stats0-m2.npy");
+        let text = String::from_utf8_lossy(&blob).into_owned();
+        let edited = text.replacen("\"negative_events\":3", "\"negative_events\":4", 1);
+        assert_ne!(edited, text);
+        refused(edited.as_bytes(), "was edited");
+        refused(b"{}", "shard format 0");
+        refused(b"not json", "is not a shard file");
+    }
+
+    #[test]
+    fn an_array_of_another_shape_is_refused_even_with_matching_digests() {
+        let sh = sample();
+        let mut e = sh.encode();
+        // Re-declare the second moments as 4 x 9 (same bytes, same digest, other shape).
+        e.head.arrays[1].shape = vec![4, 9];
+        e.head.digest = e.head.content_digest();
+        let mut blob = serde_json::to_vec(&e.head).unwrap();
+        e.arrays.iter().for_each(|(_, b)| blob.extend_from_slice(b));
+        refused(
+            &blob,
+            "<f8 of shape [5, 3, 3], shard.json lists <f8 of shape [4, 9]",
+        );
+    }
 }

@@ -305,11 +305,26 @@ fn an_edited_checkpoint_is_refused() {
 }
 
 fn edit_shard(dir: &Path, f: impl FnOnce(&mut ar_cli::shard::Shard)) {
-    let p = dir.join("shard.json");
-    let mut sh: ar_cli::shard::Shard =
-        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    let mut sh = ar_cli::shard::read_shard(dir).unwrap();
     f(&mut sh);
-    std::fs::write(&p, serde_json::to_string(&sh.seal()).unwrap()).unwrap();
+    for (n, b) in sh.files() {
+        std::fs::write(dir.join(n), b).unwrap();
+    }
+}
+
+/// The files of the shard in `dir`: `shard.json` and its arrays.
+fn shard_files(dir: &Path) -> Vec<String> {
+    names(dir)
+        .into_iter()
+        .filter(|n| n == "shard.json" || (n.starts_with("shard-") && n.ends_with(".npy")))
+        .collect()
+}
+
+fn copy_shard(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for n in shard_files(from) {
+        std::fs::copy(from.join(&n), to.join(&n)).unwrap();
+    }
 }
 
 /// `merge` refuses an edited shard, a range that does not match its statistics, a
@@ -352,8 +367,7 @@ fn tampered_and_self_overwriting_merges_are_refused() {
     std::fs::write(&p, &good).unwrap();
     // A relabelled copy of s0 standing in for replica 1.
     let copy = d("copy");
-    std::fs::create_dir(&copy).unwrap();
-    std::fs::copy(s0.join("shard.json"), copy.join("shard.json")).unwrap();
+    copy_shard(&s0, &copy);
     edit_shard(&copy, |sh| sh.replicas = [1, 2]);
     refused(
         &["merge", s(&s0), s(&copy), "--out", s(&x)],
@@ -378,4 +392,103 @@ fn tampered_and_self_overwriting_merges_are_refused() {
         "{:?}",
         names(&x)
     );
+}
+
+/// A shard's arrays prove what they are: a missing, edited, truncated, extended or swapped
+/// `.npy` file is refused with one line naming it, and so is a shard of the old format;
+/// `--force` removes the array files with the rest of the run.
+#[test]
+fn tampered_shard_arrays_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "ok.toml", BASE);
+    let d = |n: &str| tmp.path().join(n);
+    run_ok(&["run", s(&cfg), "--out", s(&d("s0")), "--replicas", "0..1"]);
+    run_ok(&["run", s(&cfg), "--out", s(&d("s1")), "--replicas", "1..3"]);
+    let (s0, s1, x) = (d("s0"), d("s1"), d("x"));
+    let files = shard_files(&s1);
+    assert!(
+        files.contains(&"shard-stats0-m2.npy".to_string()),
+        "{files:?}"
+    );
+    assert!(
+        files.contains(&"shard-stats0-means.npy".to_string()),
+        "{files:?}"
+    );
+    let head = std::fs::read_to_string(s1.join("shard.json")).unwrap();
+    assert!(
+        head.len() < 20_000,
+        "shard.json holds no matrices: {} bytes",
+        head.len()
+    );
+    let m2 = s1.join("shard-stats0-m2.npy");
+    let good = std::fs::read(&m2).unwrap();
+    // The whole shard reads back as numpy-compatible arrays of the right shape.
+    let a: ndarray::ArrayD<f64> =
+        ndarray_npy::ReadNpyExt::read_npy(std::io::Cursor::new(&good)).unwrap();
+    assert_eq!(a.shape()[1..], [8, 8]);
+    let merge = ["merge", s(&s0), s(&s1), "--out", s(&x)];
+    let mut flipped = good.clone();
+    let last = flipped.len() - 3;
+    flipped[last] ^= 1;
+    let mut longer = good.clone();
+    longer.extend_from_slice(&[0; 8]);
+    let cases: [(&str, Vec<u8>); 3] = [
+        ("edited", flipped),
+        ("truncated", good[..good.len() - 8].to_vec()),
+        ("extended", longer),
+    ];
+    for (what, bytes) in cases {
+        eprintln!("case: {what}");
+        std::fs::write(&m2, &bytes).unwrap();
+        refused(&merge, "array file shard-stats0-m2.npy");
+        refused(&merge, "do not match");
+    }
+    // The same array of the other shard (same shape, other numbers).
+    std::fs::copy(s0.join("shard-stats0-m2.npy"), &m2).unwrap();
+    refused(&merge, "array file shard-stats0-m2.npy");
+    std::fs::remove_file(&m2).unwrap();
+    refused(&merge, "cannot read shard array");
+    refused(&merge, "shard-stats0-m2.npy");
+    std::fs::write(&m2, &good).unwrap();
+    run_ok(&merge);
+    // The merged folder holds a shard of its own, which merges again to the same files.
+    let y = d("y");
+    run_ok(&["merge", s(&x), "--out", s(&y)]);
+    same_results(&x, &y);
+    // A shard of the first format (all statistics inside shard.json).
+    let p = s1.join("shard.json");
+    let mut v: serde_json::Value = serde_json::from_str(&head).unwrap();
+    v["format"] = 1.into();
+    v.as_object_mut().unwrap().remove("arrays");
+    std::fs::write(&p, v.to_string()).unwrap();
+    refused(&merge, "shard format 1");
+    refused(&merge, "run that shard again with this arsim");
+    std::fs::write(&p, &head).unwrap();
+    // --force removes the arrays with the rest of the run, and keeps other files.
+    std::fs::write(s1.join("notes.txt"), "mine").unwrap();
+    run_ok(&[
+        "run",
+        s(&cfg),
+        "--out",
+        s(&s1),
+        "--replicas",
+        "1..3",
+        "--force",
+    ]);
+    assert!(names(&s1).contains(&"notes.txt".to_string()));
+    std::fs::write(s1.join("shard-stale9-m2.npy"), "x").unwrap();
+    refused(
+        &["run", s(&cfg), "--out", s(&s1), "--replicas", "1..3"],
+        "already holds a run",
+    );
+    run_ok(&[
+        "run",
+        s(&cfg),
+        "--out",
+        s(&s1),
+        "--replicas",
+        "1..3",
+        "--force",
+    ]);
+    assert!(!s1.join("shard-stale9-m2.npy").exists());
 }

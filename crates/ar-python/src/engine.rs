@@ -16,7 +16,7 @@ use ar_cli::run::{self, RunResult};
 use ar_cli::theory::{self, Moments};
 use ar_cli::{results, shard};
 use ar_driver::{Driver, Outcome, Plan};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -148,9 +148,10 @@ impl Job {
         )
     }
 
-    /// The serialized shard of a finished run: the bytes of the CLI's `shard.json`.
+    /// The serialized shard of a finished run: the bytes of the CLI's `shard.json` followed
+    /// by its array files ([`shard::Shard::to_bytes`]).
     pub fn shard(&self, res: &RunResult) -> Vec<u8> {
-        serde_json::to_vec(&shard::shard(&self.cfg, &self.opt, res)).expect("a shard serializes")
+        shard::shard(&self.cfg, &self.opt, res).to_bytes()
     }
 
     /// Everything the run's output files hold, as arrays, with the theory where it exists.
@@ -215,10 +216,7 @@ pub fn merge(blobs: &[Vec<u8>]) -> Result<(Job, RunResult), ConfigError> {
     let mut shards = Vec::with_capacity(blobs.len());
     for (i, b) in blobs.iter().enumerate() {
         let name = PathBuf::from(format!("#{i}"));
-        let text = std::str::from_utf8(b).map_err(|e| {
-            ConfigError(format!("shard {} is not a shard file: {e}", name.display()))
-        })?;
-        let s = shard::parse_shard(Path::new(&name), text)?;
+        let s = shard::parse_shard_bytes(&name, b)?;
         shard::refuse_copies(&shards, &name, &s)?;
         shards.push((name, s));
     }
