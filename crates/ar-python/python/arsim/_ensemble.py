@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import uuid
 from pathlib import Path
@@ -30,7 +31,7 @@ def run_shard(
     threads: int,
 ) -> bytes:
     """One task: ``arsim run --replicas START..END``, returning the bytes of its
-    ``shard.json``."""
+    ``shard.json`` followed by its ``.npy`` arrays."""
     return _core.run_shard(kind, text, start=start, end=end, seed=seed, steps=steps, threads=threads)
 
 
@@ -48,8 +49,8 @@ def ensemble(
 
     Task ``i`` runs the replica range ``A..B`` that ``arsim run --replicas A..B`` runs (the
     ranges split ``0..replicas`` into ``shards`` contiguous pieces) and returns its
-    mergeable shard (the bytes of the CLI's ``shard.json``); the shards are merged in
-    replica order by the code of ``arsim merge``. The result equals
+    mergeable shard (the bytes of the CLI's ``shard.json`` followed by its ``.npy`` arrays);
+    the shards are merged in replica order by the code of ``arsim merge``. The result equals
     ``run(config, replicas=replicas, seed=seed, steps=steps)`` bit for bit (the attribute
     ``wall_seconds`` is the sum over the shards).
 
@@ -131,13 +132,23 @@ def merge(*shards: Union[str, "os.PathLike[str]"]) -> xr.Dataset:
     """
     if not shards:
         raise ValueError("merge needs at least one shard folder")
-    blobs = []
-    for s in shards:
-        p = Path(s)
-        if p.is_dir():
-            p = p / "shard.json"
+    return to_dataset(_core.merge([_shard_blob(Path(s)) for s in shards]))
+
+
+def _shard_blob(p: Path) -> bytes:
+    """The shard in folder ``p`` (or of the ``shard.json`` file ``p``) as one blob: the bytes
+    of ``shard.json`` followed by the ``.npy`` array files it lists, in its order (what
+    ``run_shard`` returns). The digests and shapes are checked by ``_core.merge``."""
+    head = p / "shard.json" if p.is_dir() else p
+    try:
+        text = head.read_bytes()
         try:
-            blobs.append(p.read_bytes())
-        except OSError as e:
-            raise ValueError(f"cannot read shard {p}: {e}") from None
-    return to_dataset(_core.merge(blobs))
+            files = [a["file"] for a in json.loads(text).get("arrays", [])]
+        except (ValueError, AttributeError, KeyError, TypeError):
+            files = []  # not a shard file: ``_core.merge`` says why
+        for f in files:
+            if not isinstance(f, str) or "/" in f or "\\" in f or f.startswith("."):
+                raise ValueError(f"shard {head}: array file {f!r} is not a file name")
+        return text + b"".join((head.parent / f).read_bytes() for f in files)
+    except OSError as e:
+        raise ValueError(f"cannot read shard {head}: {e}") from None
