@@ -14,12 +14,14 @@ use std::path::{Path, PathBuf};
 /// The checkpoint folder inside a run's output folder.
 pub const CHECKPOINT: &str = "checkpoint";
 
-/// Layout version of the saved replica states. 5: `meta.json` and every replica state
+/// Layout version of the saved replica states. 6: the large arrays of a state (batch
+/// moments, buffered samples, lag rings) in `.npy` files listed by its JSON head
+/// ([`ar_driver::Checkpoints`]); 5: `meta.json` and every replica state
 /// record the run identifier ([`run_id`]); 4: states written by the run driver
 /// (`ar_driver`), which also record their run plan and a user observer; 3: one generic
 /// coupler (`Hybrid`) for both models; 2: the lattice walkers' hops-then-coins samplers and
 /// the train block without direction bits; 1: the first release.
-pub const CHECKPOINT_FORMAT: u32 = 5;
+pub const CHECKPOINT_FORMAT: u32 = 6;
 
 fn first_format() -> u32 {
     1
@@ -188,20 +190,23 @@ pub fn verify_meta(meta: &Meta, dir: &Path) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// The fields of a replica state file that say whose it is.
+/// The fields of a replica state file that say whose it is and which arrays it has.
 #[derive(serde::Deserialize)]
 struct StateHead {
     replica: u64,
     #[serde(default)]
     run: String,
+    #[serde(default)]
+    arrays: Vec<ar_core::npy::ArrayFile>,
 }
 
 /// Check every replica state in `dir/checkpoint` against `meta`: the file name, the
-/// replica it holds and its run identifier, before anything runs.
+/// replica it holds, its run identifier and its array files (each present, of its listed
+/// length, digest, type and shape), before anything runs.
 ///
 /// # Errors
 /// [`ConfigError`] naming the first file that is damaged, outside the replica range or of
-/// another run.
+/// another run, or whose arrays are missing or edited.
 pub fn verify_states(meta: &Meta, dir: &Path) -> anyhow::Result<()> {
     let ck = dir.join(CHECKPOINT);
     let range = meta.replicas[0]..meta.replicas[1];
@@ -240,6 +245,9 @@ pub fn verify_states(meta: &Meta, dir: &Path) -> anyhow::Result<()> {
                 "saved by run {:?}, not by this run {:?}",
                 head.run, meta.run_id
             )));
+        }
+        if let Err(e) = ar_driver::read_state_arrays(&ck, &head.arrays) {
+            return Err(bad(e.to_string()));
         }
     }
     Ok(())

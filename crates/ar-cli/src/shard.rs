@@ -52,22 +52,7 @@ pub struct Shard {
     statistics: OnceLock<String>,
 }
 
-/// An array file of a shard, as `shard.json` lists it.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ArrayFile {
-    /// The file beside `shard.json`: `shard-NAME.npy`.
-    pub file: String,
-    /// The array's name in the statistics (`stats0-m2`).
-    pub name: String,
-    /// Numpy type: `<f8` or `<u8`.
-    pub dtype: String,
-    /// Extent of each axis.
-    pub shape: Vec<usize>,
-    /// Length of the file in bytes.
-    pub bytes: u64,
-    /// [`fnv1a`] of the file.
-    pub digest: String,
-}
+pub use ar_core::npy::ArrayFile;
 
 /// `shard.json` as written: the statistics with their large arrays replaced by names.
 #[derive(Serialize, Deserialize)]
@@ -144,18 +129,7 @@ impl Shard {
         let result = result.expect("statistics serialize");
         let arrays: Vec<(ArrayFile, Vec<u8>)> = arrays
             .into_iter()
-            .map(|(name, a)| {
-                let bytes = a.encode();
-                let f = ArrayFile {
-                    file: format!("shard-{name}.npy"),
-                    name,
-                    dtype: a.dtype().into(),
-                    shape: a.shape,
-                    bytes: bytes.len() as u64,
-                    digest: fnv1a(&bytes),
-                };
-                (f, bytes)
-            })
+            .map(|(name, a)| ArrayFile::encode(format!("shard-{name}.npy"), name, &a))
             .collect();
         let mut head = Head {
             version: self.version.clone(),
@@ -258,24 +232,9 @@ fn decode<'a>(
     let mut arrays = Vec::with_capacity(head.arrays.len());
     for f in &head.arrays {
         let bytes = fetch(f)?;
-        let file = |why: String| bad(format!("array file {}: {why}", f.file));
-        if bytes.len() as u64 != f.bytes || fnv1a(&bytes) != f.digest {
-            return Err(file(format!(
-                "{} bytes that do not match the {} bytes and digest shard.json lists (the file was edited, truncated or replaced)",
-                bytes.len(),
-                f.bytes
-            )));
-        }
-        let a = npy::Array::decode(&bytes).map_err(|e| file(e.to_string()))?;
-        if a.dtype() != f.dtype || a.shape != f.shape {
-            return Err(file(format!(
-                "{} of shape {:?}, shard.json lists {} of shape {:?}",
-                a.dtype(),
-                a.shape,
-                f.dtype,
-                f.shape
-            )));
-        }
+        let a = f
+            .check(&bytes)
+            .map_err(|e| bad(format!("array file {}: {e}", f.file)))?;
         arrays.push((f.name.clone(), a));
     }
     let statistics = head.statistics_digest();
@@ -599,7 +558,7 @@ mod tests {
         e.arrays.iter().for_each(|(_, b)| blob.extend_from_slice(b));
         refused(
             &blob,
-            "<f8 of shape [5, 3, 3], shard.json lists <f8 of shape [4, 9]",
+            "<f8 of shape [5, 3, 3], listed as <f8 of shape [4, 9]",
         );
     }
 }

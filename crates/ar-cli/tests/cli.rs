@@ -380,7 +380,11 @@ fn resume_after_a_kill_gives_identical_files() {
     // Replicas that finished before the kill keep their final state; at least one was
     // stopped part-way.
     let steps: Vec<u64> = (0..3)
-        .map(|r| state(&b, r)["step"].as_u64().expect("a saved step"))
+        .map(|r| {
+            state(&b, r)["state"]["step"]
+                .as_u64()
+                .expect("a saved step")
+        })
         .collect();
     assert!(
         steps.iter().all(|&s| (50_000..=total).contains(&s)),
@@ -392,7 +396,7 @@ fn resume_after_a_kill_gives_identical_files() {
     // The probe: the same saved state of a part-way replica, labelled 1000 steps earlier.
     copy_run(&b, &c);
     let mut st = state(&c, partial);
-    st["step"] = serde_json::Value::from(steps[partial as usize] - 1000);
+    st["state"]["step"] = serde_json::Value::from(steps[partial as usize] - 1000);
     std::fs::write(
         c.join("checkpoint").join(format!("replica-{partial}.json")),
         serde_json::to_string(&st).unwrap(),

@@ -492,3 +492,47 @@ fn tampered_shard_arrays_are_refused() {
     ]);
     assert!(!s1.join("shard-stale9-m2.npy").exists());
 }
+
+/// A replica state's arrays are checked before anything runs: a missing, edited or
+/// truncated `.npy` file (or one from another save) is refused with one line naming it.
+#[test]
+fn tampered_checkpoint_arrays_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = write_config(
+        tmp.path(),
+        "long.toml",
+        &BASE.replace("steps = 4000", "steps = 20000000"),
+    );
+    let b = tmp.path().join("b");
+    killed_run(&long, &b);
+    let ck = b.join("checkpoint");
+    let head: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ck.join("replica-0.json")).unwrap()).unwrap();
+    let listed: Vec<String> = head["arrays"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["file"].as_str().unwrap().to_owned())
+        .collect();
+    let step = head["state"]["step"].as_u64().unwrap();
+    let m2 = format!("replica-0.{step}.stats0-m2.npy");
+    assert!(listed.contains(&m2), "{listed:?}");
+    assert!(listed.iter().all(|f| ck.join(f).exists()), "{listed:?}");
+    let p = ck.join(&m2);
+    let good = std::fs::read(&p).unwrap();
+    let mut flipped = good.clone();
+    let n = flipped.len();
+    flipped[n - 2] ^= 1;
+    let resume = ["run", "--resume", s(&b)];
+    for bad in [flipped, good[..good.len() / 2].to_vec()] {
+        std::fs::write(&p, &bad).unwrap();
+        refused(&resume, &m2);
+        refused(&resume, "do not match");
+    }
+    std::fs::remove_file(&p).unwrap();
+    refused(&resume, "cannot be read");
+    std::fs::write(&p, &good).unwrap();
+    let meta = ar_cli::checkpoint::Meta::load(&b).unwrap();
+    ar_cli::checkpoint::verify_states(&meta, &b).unwrap();
+    assert!(!b.join("summary.json").exists(), "nothing written");
+}

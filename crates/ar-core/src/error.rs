@@ -15,4 +15,10 @@ pub enum CoreError {
         /// What is wrong.
         reason: String,
     },
+    /// An array file that does not match how its document lists it ([`crate::npy::ArrayFile`]).
+    #[error("{reason}")]
+    ArrayFile {
+        /// What does not match.
+        reason: String,
+    },
 }

@@ -41,6 +41,7 @@
 use crate::CoreError;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::ser::Serializer;
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::fmt;
@@ -247,6 +248,72 @@ impl Array {
             Data::U64(words.map(u64::from_le_bytes).collect())
         };
         Ok(Self { shape, data })
+    }
+}
+
+/// An array file beside a JSON document, as the document lists it: enough to refuse a
+/// missing, edited, truncated or swapped file before its numbers are used.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArrayFile {
+    /// The file name, in the document's folder.
+    pub file: String,
+    /// The array's name in the document (`stats0-m2`).
+    pub name: String,
+    /// Numpy type: `<f8` or `<u8`.
+    pub dtype: String,
+    /// Extent of each axis.
+    pub shape: Vec<usize>,
+    /// Length of the file in bytes.
+    pub bytes: u64,
+    /// [`fnv1a`] of the file.
+    pub digest: String,
+}
+
+impl ArrayFile {
+    /// The listing of `array`, named `name` in its document and stored in `file`, and the
+    /// bytes of that file.
+    pub fn encode(file: String, name: String, array: &Array) -> (Self, Vec<u8>) {
+        let bytes = array.encode();
+        let f = Self {
+            file,
+            name,
+            dtype: array.dtype().into(),
+            shape: array.shape.clone(),
+            bytes: bytes.len() as u64,
+            digest: fnv1a(&bytes),
+        };
+        (f, bytes)
+    }
+
+    /// The array in `bytes`, read from the listed file: its length and digest, then its type
+    /// and shape are checked against the listing.
+    ///
+    /// # Errors
+    /// [`CoreError::ArrayFile`] for a file that does not match its listing, [`CoreError::Npy`]
+    /// for one that is not a `.npy` array.
+    pub fn check(&self, bytes: &[u8]) -> Result<Array, CoreError> {
+        if bytes.len() as u64 != self.bytes || fnv1a(bytes) != self.digest {
+            return Err(CoreError::ArrayFile {
+                reason: format!(
+                    "{} bytes that do not match the {} bytes and the digest listed (the file was edited, truncated or replaced)",
+                    bytes.len(),
+                    self.bytes
+                ),
+            });
+        }
+        let a = Array::decode(bytes)?;
+        if a.dtype() != self.dtype || a.shape != self.shape {
+            return Err(CoreError::ArrayFile {
+                reason: format!(
+                    "{} of shape {:?}, listed as {} of shape {:?}",
+                    a.dtype(),
+                    a.shape,
+                    self.dtype,
+                    self.shape
+                ),
+            });
+        }
+        Ok(a)
     }
 }
 

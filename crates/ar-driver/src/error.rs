@@ -114,6 +114,14 @@ pub enum DriverError {
         /// The error.
         source: serde_json::Error,
     },
+    /// An array file of a checkpoint that is missing or does not match the state's listing.
+    #[error("checkpoint array {}: {reason}", path.display())]
+    StateArray {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// A checkpoint written by another plan or for another replica.
     #[error(
         "checkpoint {} was written by a different run plan (seed, steps, burn-in, sampling, batches, lags, spectrum or replica); it cannot be resumed by this one",

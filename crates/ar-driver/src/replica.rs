@@ -1,10 +1,11 @@
 //! One replica between two steps: its state, its loop, its checkpoint file.
 
-use crate::checkpoint::{write_atomic, Checkpoints, SaveEvery};
+use crate::checkpoint::{read_state_arrays, write_atomic, Checkpoints, SaveEvery};
 use crate::observer::{Observation, Observer, Setup};
 use crate::plan::PlanKey;
 use crate::stats::{Builtin, RunResult};
 use crate::{DriverError, Plan};
+use ar_core::npy::{self, ArrayFile};
 use ar_coupling::{Simulation, Streams};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -80,6 +81,16 @@ impl Ticker {
     }
 }
 
+/// A replica's state file `replica-R.json`: whose it is, the array files beside it, and
+/// the state with its large arrays replaced by their names ([`npy::split`]).
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    replica: u64,
+    run: String,
+    arrays: Vec<ArrayFile>,
+    state: serde_json::Value,
+}
+
 /// Everything one replica is, between two steps.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(bound(
@@ -147,19 +158,44 @@ where
         self.step
     }
 
+    /// Save into `ck`: the arrays of the state (`replica-R.STEP.NAME.npy`), then the head
+    /// `replica-R.json` that lists them, then remove the arrays of earlier saves.
     pub(crate) fn save(&mut self, ck: &Checkpoints) -> Result<(), DriverError> {
         self.run.clone_from(&ck.run);
-        let text = serde_json::to_string(&*self).map_err(|source| DriverError::Serialize {
+        let ser = |source| DriverError::Serialize {
             replica: self.replica,
             source,
-        })?;
-        write_atomic(&ck.path(self.replica), text.as_bytes())
+        };
+        let (state, arrays) = npy::split(|| serde_json::to_value(&*self));
+        let state = state.map_err(ser)?;
+        let mut listed = Vec::with_capacity(arrays.len());
+        for (name, a) in arrays {
+            let path = ck.array_path(self.replica, self.step, &name);
+            let file = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .expect("a file name of ASCII")
+                .to_owned();
+            let (f, bytes) = ArrayFile::encode(file, name, &a);
+            write_atomic(&path, &bytes)?;
+            listed.push(f);
+        }
+        let head = Saved {
+            replica: self.replica,
+            run: self.run.clone(),
+            arrays: listed,
+            state,
+        };
+        let text = serde_json::to_string(&head).map_err(ser)?;
+        write_atomic(&ck.path(self.replica), text.as_bytes())?;
+        ck.remove_stale_arrays(self.replica, &head.arrays)
     }
 
     /// The saved state of `replica`, if there is one.
     ///
     /// # Errors
-    /// An unreadable or damaged file, or one written by another plan or replica.
+    /// An unreadable or damaged file, a missing or edited array file, or one written by
+    /// another run, plan or replica.
     pub(crate) fn load(
         ck: &Checkpoints,
         plan: &Plan,
@@ -177,7 +213,19 @@ where
                 })
             }
         };
-        let s: Self = match serde_json::from_str(&text) {
+        let head: Saved = match serde_json::from_str(&text) {
+            Ok(s) => s,
+            Err(source) => return Err(DriverError::Damaged { path, source }),
+        };
+        if head.run != ck.run {
+            return Err(DriverError::RunMismatch {
+                path,
+                found: head.run,
+                expected: ck.run.clone(),
+            });
+        }
+        let arrays = read_state_arrays(&ck.dir, &head.arrays)?;
+        let s: Self = match npy::joined(arrays, || serde_json::from_value(head.state)) {
             Ok(s) => s,
             Err(source) => return Err(DriverError::Damaged { path, source }),
         };
@@ -188,7 +236,7 @@ where
                 expected: ck.run.clone(),
             });
         }
-        if s.replica != replica || s.plan != plan.key() {
+        if s.replica != replica || head.replica != replica || s.plan != plan.key() {
             return Err(DriverError::PlanMismatch { path });
         }
         Ok(Some(s))

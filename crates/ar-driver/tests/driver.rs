@@ -221,7 +221,7 @@ fn an_interrupted_run_resumes_to_the_same_bits() {
     let saved: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(tmp.path().join("replica-1.json")).unwrap())
             .unwrap();
-    assert_eq!(saved["step"], 1234, "checked before every step");
+    assert_eq!(saved["state"]["step"], 1234, "checked before every step");
     // Resume with the flag down: bit for bit the uninterrupted run.
     flag.store(false, Ordering::Relaxed);
     let resumed = d
@@ -255,8 +255,9 @@ fn a_periodic_save_is_not_repeated_and_resumes_to_the_same_bits() {
         .run_observed(build(Some((1000, flag.clone()))), Trace::new)
         .unwrap();
     assert!(matches!(out, Outcome::Interrupted));
-    let text = std::fs::read_to_string(ck.path(1)).unwrap();
-    assert!(text.contains("\"step\":1000,"));
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ck.path(1)).unwrap()).unwrap();
+    assert_eq!(saved["state"]["step"], 1000);
     flag.store(false, Ordering::Relaxed);
     let resumed = d
         .run_observed(build(None), Trace::new)
@@ -377,4 +378,97 @@ fn progress_rises_to_the_total() {
     assert!(!seen.is_empty());
     assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "rising");
     assert_eq!(*seen.last().unwrap(), (3 * 3100, 3 * 3100));
+}
+
+/// The array files of a replica's state, sorted.
+fn array_files(dir: &std::path::Path, replica: u64) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("replica-{replica}.")) && n.ends_with(".npy"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// The array files a replica's head lists, sorted.
+fn listed(dir: &std::path::Path, replica: u64) -> Vec<String> {
+    let head: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("replica-{replica}.json"))).unwrap(),
+    )
+    .unwrap();
+    let mut v: Vec<String> = head["arrays"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["file"].as_str().unwrap().to_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A state's large arrays are `.npy` files beside its head, named by the step they were
+/// saved at; a save removes those of the save before, and a missing, edited or truncated
+/// array is refused by name. Restored, the run resumes to the bits of an uninterrupted one.
+#[test]
+fn state_arrays_are_files_that_are_checked_and_replaced() {
+    let whole = finished(&Driver::new(plan().with_threads(1)).unwrap());
+    let tmp = tempfile::tempdir().unwrap();
+    let flag = Arc::new(AtomicBool::new(false));
+    let ck = Checkpoints::new(tmp.path()).every_steps(500);
+    let d = Driver::new(plan().with_threads(1))
+        .unwrap()
+        .with_checkpoints(ck.clone())
+        .with_interrupt(flag.clone());
+    let out = d
+        .run_observed(build(Some((1700, flag.clone()))), Trace::new)
+        .unwrap();
+    assert!(matches!(out, Outcome::Interrupted));
+    // Replica 1 saved at 500, 1000, 1500 and at the stop: only the last arrays are left.
+    let files = array_files(tmp.path(), 1);
+    assert_eq!(files, listed(tmp.path(), 1));
+    assert!(
+        files.contains(&"replica-1.1700.stats0-m2.npy".to_string()),
+        "{files:?}"
+    );
+    assert!(
+        files.iter().all(|f| f.starts_with("replica-1.1700.")),
+        "{files:?}"
+    );
+    // The head is small: the matrices are in the arrays.
+    let head = std::fs::read(ck.path(1)).unwrap();
+    let arrays: u64 = files
+        .iter()
+        .map(|f| std::fs::metadata(tmp.path().join(f)).unwrap().len())
+        .sum();
+    assert!(head.len() as u64 * 2 < arrays, "{} {arrays}", head.len());
+    flag.store(false, Ordering::Relaxed);
+    let m2 = tmp.path().join("replica-1.1700.stats0-m2.npy");
+    let good = std::fs::read(&m2).unwrap();
+    let mut flipped = good.clone();
+    let n = flipped.len();
+    flipped[n - 1] ^= 0x40;
+    for bad in [flipped, good[..good.len() - 8].to_vec()] {
+        std::fs::write(&m2, &bad).unwrap();
+        let e = d.run_observed(build(None), Trace::new).unwrap_err();
+        assert!(matches!(e, DriverError::StateArray { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains("replica-1.1700.stats0-m2.npy"), "{msg}");
+        assert!(msg.contains("do not match"), "{msg}");
+    }
+    std::fs::remove_file(&m2).unwrap();
+    let e = d.run_observed(build(None), Trace::new).unwrap_err();
+    assert!(e.to_string().contains("cannot be read"), "{e}");
+    std::fs::write(&m2, &good).unwrap();
+    let resumed = d
+        .run_observed(build(None), Trace::new)
+        .unwrap()
+        .into_finished()
+        .unwrap();
+    assert_eq!(bits(&resumed), bits(&whole));
+    // The finished replicas' saves replaced the arrays of the stop.
+    assert_eq!(array_files(tmp.path(), 1), listed(tmp.path(), 1));
+    assert!(array_files(tmp.path(), 1)
+        .iter()
+        .all(|f| f.starts_with("replica-1.3100.")));
 }

@@ -46,6 +46,8 @@ pub struct GaussianWalkers {
     band: usize,
     length: f64,
     inv_dx: f64,
+    /// Beside a checkpoint's JSON head as `.npy` (see `ar_core::npy`).
+    #[serde(with = "ar_core::npy::vec_f64")]
     positions: Vec<f64>,
     counts: Vec<u64>,
     /// Scratch histograms of the step (see [`LANES`]), zero between steps; not state.
