@@ -195,7 +195,7 @@ fn run<'py>(
     outputs_dict(py, &out)
 }
 
-/// `arsim run --replicas A..B`: the serialized shard (`shard.json`'s bytes).
+/// `arsim run --replicas A..B`: the serialized shard (`shard.json`'s bytes, then its arrays).
 #[pyfunction]
 #[pyo3(signature = (kind, config, *, start, end, seed=None, steps=None, threads=0, progress=None))]
 #[allow(clippy::too_many_arguments)]
