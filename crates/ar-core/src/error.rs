@@ -9,4 +9,16 @@ pub enum CoreError {
     /// The domain length must be a positive finite number.
     #[error("grid.length = {0} must be positive and finite")]
     BadLength(f64),
+    /// Bytes that are not a `.npy` array this workspace reads ([`crate::npy`]).
+    #[error("not a .npy array of little-endian f64 or u64 in C order: {reason}")]
+    Npy {
+        /// What is wrong.
+        reason: String,
+    },
+    /// An array file that does not match how its document lists it ([`crate::npy::ArrayFile`]).
+    #[error("{reason}")]
+    ArrayFile {
+        /// What does not match.
+        reason: String,
+    },
 }
