@@ -3,6 +3,14 @@ use ar_cli::commands::{self, Interrupted};
 use clap::Parser;
 
 fn main() {
+    // A closed pipe (`arsim run ... | head -1`) ends the process quietly, as it does any
+    // Unix filter, instead of a panic in `println!`. Results are published before anything
+    // is printed, so they are whole either way.
+    // SAFETY: called first in `main`, before any thread exists; restoring the default
+    // action of SIGPIPE has no other effect on the process.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => exit_on_usage(&e),
