@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use thiserror::Error;
 
+mod conflict;
 mod exclusion;
+pub use conflict::Conflict;
 pub use exclusion::{ExclusionStart, ExclusionSystem};
 
 /// The particle method of a system.
@@ -209,8 +211,8 @@ pub enum SystemError {
         reason: &'static str,
     },
     /// A combination of settings that has no meaning (the message names the keys).
-    #[error("{0}")]
-    Inconsistent(String),
+    #[error(transparent)]
+    Inconsistent(#[from] Conflict),
 }
 
 /// The limit part of an [`SystemError::Unstable`] message.
@@ -314,83 +316,70 @@ impl Layout {
     }
 
     fn validate(&self, cells: usize, model: Model) -> Result<(), SystemError> {
-        let bad = |s: String| Err(SystemError::Inconsistent(s));
+        use Conflict as C;
         let train = model == Model::Train;
         match (self.particle, model) {
             (ParticleKind::Trains, Model::Diffusion | Model::Exclusion) => {
-                return bad("method.particle = \"trains\" needs physics.model = \"train\"".into())
+                return Err(C::TrainsNeedTrainModel.into())
             }
             (ParticleKind::Exclusion, Model::Diffusion | Model::Train) => {
-                return bad(
-                    "method.particle = \"exclusion\" needs physics.model = \"exclusion\"".into(),
-                )
+                return Err(C::ExclusionParticlesNeedExclusionModel.into())
             }
             (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, Model::Train) => {
-                return bad(
-                    "physics.model = \"train\" takes method.particle = \"trains\" or \"none\""
-                        .into(),
-                )
+                return Err(C::TrainModelTakesTrains.into())
             }
             (ParticleKind::GaussianWalkers | ParticleKind::LatticeWalkers, Model::Exclusion) => {
-                return bad(
-                    "physics.model = \"exclusion\" takes method.particle = \"exclusion\" or \"none\""
-                        .into(),
-                )
+                return Err(C::ExclusionModelTakesExclusion.into())
             }
             _ => {}
         }
         if self.particle == ParticleKind::None && self.continuum == ContinuumKind::None {
-            return bad(
-                "method.particle and method.continuum are both \"none\": nothing to run".into(),
-            );
+            return Err(C::NothingToRun.into());
         }
         let r = &self.particle_cells;
         if r.end > cells || r.start > r.end {
-            return bad(format!(
-                "method.particle_cells = [{}, {}] must lie within cells 1..{cells}",
-                r.start + 1,
-                r.end
-            ));
+            return Err(C::ParticleCellsOutside {
+                start: r.start + 1,
+                end: r.end,
+                cells,
+            }
+            .into());
         }
         if self.particle != ParticleKind::None && r.is_empty() {
-            return bad("method.interface / particle_cells: the particle region is empty".into());
+            return Err(C::EmptyParticleRegion.into());
         }
         if self.continuum == ContinuumKind::None && r.len() != cells {
-            return bad(
-                "method.continuum = \"none\" needs the particle region to cover the whole grid"
-                    .into(),
-            );
+            return Err(C::PureParticlesNeedWholeGrid.into());
         }
         if self.particle == ParticleKind::None && !r.is_empty() {
-            return bad("method.particle = \"none\" takes no interface or particle_cells".into());
+            return Err(C::NoParticlesTakeNoRegion.into());
         }
         if self.is_hybrid() && r.len() == cells {
-            return bad(format!(
-                "method.interface / particle_cells covers all {cells} cells: no continuum region is left"
-            ));
+            return Err(C::NoContinuumLeft { cells }.into());
         }
         if let Some(n) = self.noisy_faces {
             if n > cells + 1 {
-                return bad(format!(
-                    "method.noisy_faces = {n} exceeds the {} faces of the grid",
-                    cells + 1
-                ));
+                return Err(C::NoisyFacesExceed {
+                    faces: n,
+                    max: cells + 1,
+                }
+                .into());
             }
             if self.continuum != ContinuumKind::Stochastic {
-                return bad("method.noisy_faces needs method.continuum = \"stochastic\"".into());
+                return Err(C::NoisyFacesNeedStochastic.into());
             }
         }
         if self.substeps == 0 {
-            return bad("method.substeps = 0 must be at least 1".into());
+            return Err(C::ZeroSubsteps.into());
         }
         if self.substeps > 1 && !self.coupling.unequal_steps() {
-            return bad(format!(
-                "method.substeps = {} needs method.coupling = \"reflux\" or \"implicit-reflux\"",
-                self.substeps
-            ));
+            return Err(C::SubstepsNeedReflux {
+                substeps: self.substeps,
+            }
+            .into());
         }
         if train && self.scheme != Scheme::Explicit {
-            return bad("method.scheme = \"crank-nicolson\" is not offered for the train model (its continuum is the article's explicit eq. 2)".into());
+            return Err(C::TrainCrankNicolson.into());
         }
         Ok(())
     }
@@ -546,30 +535,24 @@ impl DiffusionSystem {
     fn validate_ends(&self) -> Result<(), SystemError> {
         let [bl, br] = self.boundaries;
         if (bl == Boundary::Periodic) != (br == Boundary::Periodic) {
-            return Err(SystemError::Inconsistent(format!(
-                "physics.left_boundary = \"{}\" and physics.right_boundary = \"{}\": periodic is both ends or neither",
-                bl.name(),
-                br.name()
-            )));
+            return Err(Conflict::PeriodicOneEnd {
+                left: bl,
+                right: br,
+            }
+            .into());
         }
         non_negative(Param::CreationRate, self.reactions.creation)?;
         non_negative(Param::DegradationRate, self.reactions.degradation)?;
         if self.layout.coupling == Coupling::ImplicitReflux && self.layout.is_hybrid() {
             if self.is_periodic() {
-                return Err(SystemError::Inconsistent(
-                    "method.coupling = \"implicit-reflux\" is not offered on a periodic domain; use \"reflux\"".into(),
-                ));
+                return Err(Conflict::RingImplicitReflux.into());
             }
             if self.layout.scheme == Scheme::CrankNicolson && self.reactions.degradation > 0.0 {
-                return Err(SystemError::Inconsistent(
-                    "method.coupling = \"implicit-reflux\" with scheme = \"crank-nicolson\" is not offered with degradation_rate > 0; use the explicit scheme or \"reflux\"".into(),
-                ));
+                return Err(Conflict::ImplicitRefluxCrankNicolsonDecay.into());
             }
         }
         if self.is_periodic() && self.layout.noisy_faces.is_some() {
-            return Err(SystemError::Inconsistent(
-                "method.noisy_faces is not offered on a periodic domain".into(),
-            ));
+            return Err(Conflict::RingNoisyFaces.into());
         }
         match self.initial_density {
             Some(rho) => non_negative(Param::InitialDensity, rho)?,

@@ -2,7 +2,9 @@
 //! of spacing `a = 1` (so `dx = S`), ASEP hop rates `p` (right) and `q` (left), Bernoulli
 //! reservoirs of occupations `r_L`, `r_R` or a ring.
 
-use super::{positive, Bound, ContinuumKind, Coupling, Layout, Model, Param, Scheme, SystemError};
+use super::{
+    positive, Bound, Conflict, ContinuumKind, Coupling, Layout, Model, Param, Scheme, SystemError,
+};
 use crate::Fill;
 use serde::{Deserialize, Serialize};
 
@@ -173,20 +175,18 @@ impl ExclusionSystem {
         positive(Param::Dt, self.dt)?;
         let l = &self.layout;
         l.validate(self.cells, Model::Exclusion)?;
-        let bad = |s: &str| Err(SystemError::Inconsistent(s.into()));
+        let bad = |c: Conflict| Err(SystemError::Inconsistent(c));
         if l.scheme != Scheme::Explicit {
-            return bad("method.scheme = \"crank-nicolson\" is not offered for physics.model = \"exclusion\" (its continuum is the explicit exclusion PDE)");
+            return bad(Conflict::ExclusionCrankNicolson);
         }
         if l.coupling != Coupling::ParticlesFirst {
-            return bad(
-                "method.coupling: physics.model = \"exclusion\" takes \"particles-first\" only",
-            );
+            return bad(Conflict::ExclusionCoupling);
         }
         if l.noisy_faces.is_some() {
-            return bad("method.noisy_faces is not offered for physics.model = \"exclusion\"");
+            return bad(Conflict::ExclusionNoisyFaces);
         }
         if l.handshake != Fill::Poisson || l.reservoir != Fill::Poisson {
-            return bad("method.handshake / method.reservoir: physics.model = \"exclusion\" fills handshake sites and reservoirs by Bernoulli draws; leave both unset");
+            return bad(Conflict::ExclusionFills);
         }
         if self.periodic {
             if self.initial_density.is_none() {
@@ -196,11 +196,11 @@ impl ExclusionSystem {
                 });
             }
             if self.start == ExclusionStart::Step {
-                return bad("measure.shock needs two reservoirs, not a periodic domain");
+                return bad(Conflict::RingShock);
             }
         }
         if self.start == ExclusionStart::Step && self.initial_density.is_some() {
-            return bad("measure.shock starts from the reservoirs' Bernoulli step; physics.initial_density does not apply");
+            return bad(Conflict::ShockWithInitialDensity);
         }
         if l.continuum != ContinuumKind::None && self.dt > self.dt_max() {
             return Err(SystemError::Unstable {
