@@ -413,9 +413,20 @@ impl LinearStep {
     /// # Errors
     /// As the solver.
     pub fn covariance(&self) -> Result<Lyapunov, TheoryError> {
+        self.covariance_with(1)
+    }
+
+    /// [`covariance`](Self::covariance) with the solver's dense products and solves on up
+    /// to `threads` threads ([`lyapunov::discrete_with`]); bit-identical for any `threads`.
+    ///
+    /// # Errors
+    /// As the solver.
+    pub fn covariance_with(&self, threads: usize) -> Result<Lyapunov, TheoryError> {
         match &self.conserved {
-            None => lyapunov::discrete(self.a.as_ref(), self.sigma.as_ref()),
-            Some(w) => lyapunov::discrete_conserving(self.a.as_ref(), self.sigma.as_ref(), w),
+            None => lyapunov::discrete_with(self.a.as_ref(), self.sigma.as_ref(), threads),
+            Some(w) => {
+                lyapunov::discrete_conserving_with(self.a.as_ref(), self.sigma.as_ref(), w, threads)
+            }
         }
     }
 }

@@ -89,6 +89,8 @@ pub mod train;
 pub use affine::{Lin, LinearStep, StepBuilder};
 pub use error::TheoryError;
 pub use lags::PLAIN_BUDGET;
-pub use moments::{moments, Lag, Moments, Request, Solver, SpectrumLayout, TheoryKind, Velocities};
+pub use moments::{
+    moments, moments_with, Lag, Moments, Request, Solver, SpectrumLayout, TheoryKind, Velocities,
+};
 pub use stationary::Stationary;
 pub use structure::{structure_factor, StructureFactor};

@@ -214,9 +214,28 @@ impl Moments {
 /// [`TheoryError::Mode`] and [`TheoryError::Frequency`] for a spectrum layout outside the
 /// grid or the segment.
 pub fn moments(sys: &System, request: &Request) -> Result<Moments, TheoryError> {
+    moments_with(sys, request, 1)
+}
+
+/// [`moments`] with the dense products and solves of a diffusion system's Lyapunov solve on
+/// up to `threads` threads (`0` and `1`: one). Every result is bit-identical for any
+/// `threads` ([`crate::lyapunov::threads`]); the eigendecompositions, the lags and the other
+/// models run on one thread.
+///
+/// # Errors
+/// As [`moments`].
+pub fn moments_with(
+    sys: &System,
+    request: &Request,
+    threads: usize,
+) -> Result<Moments, TheoryError> {
     match sys {
         System::Diffusion(d) => {
-            let s = crate::diffusion::diffusion(d)?;
+            let opts = crate::diffusion::Options {
+                threads: threads.max(1),
+                ..Default::default()
+            };
+            let s = crate::diffusion::diffusion_with(d, &opts)?;
             let lags = if request.lags.is_empty() {
                 Vec::new()
             } else {

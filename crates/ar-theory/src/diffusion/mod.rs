@@ -64,6 +64,10 @@ pub struct Options {
     /// Gaussian walkers: fine-grid points per `sigma` of the coarser of the two Richardson
     /// grids (default 8).
     pub points_per_sigma: f64,
+    /// Threads for the dense products and solves of the Lyapunov solve (default 1; `0` is
+    /// also one): the result is bit-identical for any value
+    /// ([`crate::lyapunov::threads`]).
+    pub threads: usize,
 }
 
 impl Default for Options {
@@ -71,6 +75,7 @@ impl Default for Options {
         Self {
             rounded_handshake: RoundedHandshake::Uniform,
             points_per_sigma: 8.0,
+            threads: 1,
         }
     }
 }
@@ -124,7 +129,7 @@ pub fn diffusion_with(sys: &DiffusionSystem, opts: &Options) -> Result<Stationar
     } else {
         LinearStep::build(m, build::AUX, record)?
     };
-    let sol = step.covariance()?;
+    let sol = step.covariance_with(opts.threads)?;
     Ok(Stationary::new(
         step.mean.clone(),
         &sol.c,

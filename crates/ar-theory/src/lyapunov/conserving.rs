@@ -11,7 +11,7 @@
 //! below one when the mass mode is the only conserved one). Nothing is regularised: the
 //! mass mode is removed exactly, and the residual is reported on the full space.
 
-use super::{accept, check_shapes, discrete, discrete_r, solution, Lyapunov, Path};
+use super::{accept, check_shapes, discrete_r, discrete_with, solution, Lyapunov, Path};
 use crate::TheoryError;
 use faer::{Mat, MatRef};
 
@@ -22,7 +22,7 @@ use faer::{Mat, MatRef};
 /// # Errors
 /// [`TheoryError::NotConserved`] if `|w^T A - w^T|` exceeds `1e-12 |w| ||A||` entry-wise;
 /// [`TheoryError::NoiseNotConserving`] if `|S w| > 1e-12 |w| ||S||`; the errors of
-/// [`discrete`] on the complement (an unstable complement: a second conserved mode).
+/// [`super::discrete`] on the complement (an unstable complement: a second conserved mode).
 ///
 /// # Panics
 /// If `A` and `S` are not square of one size, `w` has another length or is zero.
@@ -31,6 +31,24 @@ pub fn discrete_conserving(
     a: MatRef<'_, f64>,
     s: MatRef<'_, f64>,
     w: &[f64],
+) -> Result<Lyapunov, TheoryError> {
+    discrete_conserving_with(a, s, w, 1)
+}
+
+/// [`discrete_conserving`] with the solve on the complement on up to `threads` threads
+/// ([`discrete_with`]); bit-identical for any `threads`.
+///
+/// # Errors
+/// As [`discrete_conserving`].
+///
+/// # Panics
+/// As [`discrete_conserving`].
+#[track_caller]
+pub fn discrete_conserving_with(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    w: &[f64],
+    threads: usize,
 ) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, s);
     let n = a.nrows();
@@ -59,7 +77,7 @@ pub fn discrete_conserving(
     if n == 1 {
         // Only the total: nothing fluctuates.
         let c = Mat::zeros(1, 1);
-        let (r, res) = discrete_r(a, s, c.as_ref());
+        let (r, res) = discrete_r(a, s, c.as_ref(), 1);
         return accept(solution(a, s, c, r.as_ref(), res, Path::Conserving, false));
     }
     let q = complement_basis(w);
@@ -68,10 +86,10 @@ pub fn discrete_conserving(
     // Symmetrise the transformed noise exactly (it is symmetric up to the products'
     // round-off), so that the symmetric path sees a symmetric problem.
     let st = Mat::from_fn(n - 1, n - 1, |i, j| 0.5 * (st[(i, j)] + st[(j, i)]));
-    let inner = discrete(at.as_ref(), st.as_ref())?;
+    let inner = discrete_with(at.as_ref(), st.as_ref(), threads)?;
     let c = &q * &inner.c * q.transpose();
     let c = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
-    let (r, res) = discrete_r(a, s, c.as_ref());
+    let (r, res) = discrete_r(a, s, c.as_ref(), 1);
     accept(solution(
         a,
         s,
@@ -158,7 +176,7 @@ mod tests {
             }
         }
         // Without the mass mode removed the plain solve refuses (spectral radius 1).
-        assert!(discrete(a.as_ref(), s.as_ref()).is_err());
+        assert!(super::super::discrete(a.as_ref(), s.as_ref()).is_err());
     }
 
     #[test]

@@ -34,7 +34,7 @@ pub(crate) fn doubling_from(
 ) -> Result<Lyapunov, TheoryError> {
     let c = iterate(a, s, radius)?;
     let c = symmetrize_if(c, s);
-    let (r, residual) = discrete_r(a, s, c.as_ref());
+    let (r, residual) = discrete_r(a, s, c.as_ref(), 1);
     accept(solution(
         a,
         s,
@@ -118,7 +118,7 @@ pub(crate) fn cayley_doubling_from(
     let c = iterate(ad.as_ref(), sd.as_ref(), None)
         .map_err(|_| TheoryError::UnstableContinuous { abscissa: f64::NAN })?;
     let c = symmetrize_if(c, b);
-    let (r, residual) = continuous_r(a, b, c.as_ref());
+    let (r, residual) = continuous_r(a, b, c.as_ref(), 1);
     accept(solution(
         a,
         b,

@@ -7,6 +7,7 @@
 //! [`super::RESIDUAL_TOLERANCE`] the doubling iteration takes over.
 
 use super::doubling::{cayley_doubling_from, doubling_from};
+use super::threads::{lu_solve, product};
 use super::Path;
 use super::{
     accept, check_finite, check_shapes, continuous_r, discrete_r, refine, solution, Lyapunov,
@@ -15,7 +16,7 @@ use crate::TheoryError;
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
-use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::linalg::solvers::PartialPivLu;
 use faer::{Mat, MatRef, Par};
 
 /// Real eigendecomposition: `V` (LAPACK packing: a complex pair `a +- i b` with eigenvector
@@ -84,17 +85,21 @@ impl RealEigen {
         })
     }
 
-    /// `V f(V^{-1} R V^{-T}) V^T`, with `f` the block solve.
-    fn apply(&self, r: MatRef<'_, f64>, continuous: bool) -> Mat<f64> {
-        let w = self.lu.solve(r);
+    /// `V f(V^{-1} R V^{-T}) V^T`, with `f` the block solve; the solves with `V` and the
+    /// products on up to `threads` threads (the bits of one: [`super::threads`]).
+    fn apply(&self, r: MatRef<'_, f64>, continuous: bool, threads: usize) -> Mat<f64> {
+        let w = lu_solve(&self.lu, r, threads);
         let wt = w.transpose().to_owned();
-        let mut y = self.lu.solve(wt.as_ref()).transpose().to_owned();
+        let mut y = lu_solve(&self.lu, wt.as_ref(), threads)
+            .transpose()
+            .to_owned();
         for &(i0, p, di) in &self.blocks {
             for &(j0, q, dj) in &self.blocks {
                 solve_block(&mut y, i0, p, &di, j0, q, &dj, continuous);
             }
         }
-        &self.v * &y * self.v.transpose()
+        let vy = product(self.v.as_ref(), y.as_ref(), threads);
+        product(vy.as_ref(), self.v.transpose(), threads)
     }
 }
 
@@ -198,6 +203,24 @@ fn small_solve(k: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
 /// If `A` and `S` are not square of the same size.
 #[track_caller]
 pub fn discrete_general(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+    discrete_general_with(a, s, 1)
+}
+
+/// [`discrete_general`] with the solves and products of the eigen route on up to `threads`
+/// threads (`0` and `1`: one; the eigendecomposition and the doubling fallback run on one);
+/// the result is bit-identical for any `threads` ([`super::threads`]).
+///
+/// # Errors
+/// As [`discrete_general`].
+///
+/// # Panics
+/// As [`discrete_general`].
+#[track_caller]
+pub fn discrete_general_with(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, s);
     check_finite(a, "A")?;
     check_finite(s, "S")?;
@@ -212,7 +235,11 @@ pub fn discrete_general(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapun
     if radius >= 1.0 {
         return Err(TheoryError::Unstable { radius });
     }
-    let (c, r, residual) = refine(s, |r| eig.apply(r, false), |c| discrete_r(a, s, c));
+    let (c, r, residual) = refine(
+        s,
+        |r| eig.apply(r, false, threads),
+        |c| discrete_r(a, s, c, threads),
+    );
     let sol = solution(a, s, c, r.as_ref(), residual, Path::RealEigen, false);
     if accept(sol.clone()).is_ok() {
         return Ok(sol);
@@ -242,6 +269,23 @@ pub fn discrete_general(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapun
 /// If `A` and `B` are not square of the same size.
 #[track_caller]
 pub fn continuous_general(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+    continuous_general_with(a, b, 1)
+}
+
+/// [`continuous_general`] with the solves and products of the eigen route on up to
+/// `threads` threads (`0` and `1`: one); bit-identical for any `threads`.
+///
+/// # Errors
+/// As [`continuous_general`].
+///
+/// # Panics
+/// As [`continuous_general`].
+#[track_caller]
+pub fn continuous_general_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, b);
     check_finite(a, "A")?;
     check_finite(b, "B")?;
@@ -257,7 +301,11 @@ pub fn continuous_general(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyap
         return Err(TheoryError::UnstableContinuous { abscissa });
     }
     // The correction solves `A d + d A^T + R = 0` for the residual `R = A C + C A^T + B`.
-    let (c, r, residual) = refine(b, |r| eig.apply(r, true), |c| continuous_r(a, b, c));
+    let (c, r, residual) = refine(
+        b,
+        |r| eig.apply(r, true, threads),
+        |c| continuous_r(a, b, c, threads),
+    );
     let sol = solution(a, b, c, r.as_ref(), residual, Path::RealEigen, true);
     if accept(sol.clone()).is_ok() {
         return Ok(sol);

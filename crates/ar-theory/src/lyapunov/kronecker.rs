@@ -38,7 +38,7 @@ pub fn discrete_kronecker(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyap
         f64::from(u8::from(r == c)) - a[(k, l)] * a[(i, j)]
     });
     let c = solve_vec(k, s, 1.0)?;
-    let (r, residual) = discrete_r(a, s, c.as_ref());
+    let (r, residual) = discrete_r(a, s, c.as_ref(), 1);
     Ok(solution(
         a,
         s,
@@ -80,7 +80,7 @@ pub fn continuous_kronecker(
         v
     });
     let c = solve_vec(k, b, -1.0)?;
-    let (r, residual) = continuous_r(a, b, c.as_ref());
+    let (r, residual) = continuous_r(a, b, c.as_ref(), 1);
     Ok(solution(
         a,
         b,

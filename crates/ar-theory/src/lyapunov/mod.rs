@@ -36,16 +36,22 @@ mod doubling;
 mod general;
 mod kronecker;
 mod symmetric;
+pub mod threads;
 
-pub use conserving::discrete_conserving;
+pub use conserving::{discrete_conserving, discrete_conserving_with};
 pub use doubling::{continuous_cayley_doubling, discrete_doubling};
-pub use general::{continuous_general, discrete_general};
+pub use general::{
+    continuous_general, continuous_general_with, discrete_general, discrete_general_with,
+};
 pub use kronecker::{continuous_kronecker, discrete_kronecker};
-pub use symmetric::{continuous_symmetric, discrete_symmetric};
+pub use symmetric::{
+    continuous_symmetric, continuous_symmetric_with, discrete_symmetric, discrete_symmetric_with,
+};
 
 use crate::TheoryError;
 pub(crate) use band::Band;
 use faer::{Mat, MatRef};
+use threads::product;
 
 /// Relative residual above which a solve is an error.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-9;
@@ -139,10 +145,27 @@ impl PartialEq<&str> for Path {
 /// If `A` and `S` are not square of the same size.
 #[track_caller]
 pub fn discrete(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+    discrete_with(a, s, 1)
+}
+
+/// [`discrete`] with the dense products and solves on up to `threads` threads (`0` and `1`:
+/// one); the result is bit-identical for any `threads` ([`threads`](mod@threads)).
+///
+/// # Errors
+/// As [`discrete`].
+///
+/// # Panics
+/// As [`discrete`].
+#[track_caller]
+pub fn discrete_with(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     if is_symmetric(a, 1e-13) {
-        discrete_symmetric(a, s)
+        discrete_symmetric_with(a, s, threads)
     } else {
-        discrete_general(a, s)
+        discrete_general_with(a, s, threads)
     }
 }
 
@@ -157,10 +180,27 @@ pub fn discrete(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapunov, Theo
 /// If `A` and `B` are not square of the same size.
 #[track_caller]
 pub fn continuous(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+    continuous_with(a, b, 1)
+}
+
+/// [`continuous`] with the dense products and solves on up to `threads` threads (`0` and
+/// `1`: one); bit-identical for any `threads`.
+///
+/// # Errors
+/// As [`continuous`].
+///
+/// # Panics
+/// As [`continuous`].
+#[track_caller]
+pub fn continuous_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     if is_symmetric(a, 1e-13) {
-        continuous_symmetric(a, b)
+        continuous_symmetric_with(a, b, threads)
     } else {
-        continuous_general(a, b)
+        continuous_general_with(a, b, threads)
     }
 }
 
@@ -172,7 +212,7 @@ pub fn continuous(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Lyapunov, Th
 /// On mismatched shapes.
 #[track_caller]
 pub fn discrete_residual(a: MatRef<'_, f64>, s: MatRef<'_, f64>, c: MatRef<'_, f64>) -> f64 {
-    discrete_r(a, s, c).1
+    discrete_r(a, s, c, 1).1
 }
 
 /// `||A C + C A^T + B||_F / ||B||_F` (absolute if `B = 0`).
@@ -181,7 +221,7 @@ pub fn discrete_residual(a: MatRef<'_, f64>, s: MatRef<'_, f64>, c: MatRef<'_, f
 /// On mismatched shapes.
 #[track_caller]
 pub fn continuous_residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_, f64>) -> f64 {
-    continuous_r(a, b, c).1
+    continuous_r(a, b, c, 1).1
 }
 
 /// `R = S - (C - A C A^T)` and its relative norm.
@@ -191,16 +231,17 @@ pub fn continuous_residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_,
 /// but its rounding error is `eps ||B|| ||C||` instead of `eps ||A|| ||C||`, so the
 /// residual of a nearly unstable map (the explicit diffusion map: `||B|| = 4 lambda`,
 /// `||C|| >> ||S||`) is resolved below the noise of the direct form and iterative refinement
-/// can act on it.
+/// can act on it. Dense products run on up to `threads` threads (bit-identical).
 pub(crate) fn discrete_r(
     a: MatRef<'_, f64>,
     s: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
+    threads: usize,
 ) -> (Mat<f64>, f64) {
     let sigma = shift(a);
     let r = if sigma == 0.0 {
         // (S - C) + A C A^T, in place in A C A^T (addition commutes bit for bit).
-        let mut r = a_x_at(a, c);
+        let mut r = a_x_at(a, c, threads);
         for j in 0..r.ncols() {
             for (i, rij) in r.col_as_slice_mut(j).iter_mut().enumerate() {
                 *rij += s[(i, j)] - c[(i, j)];
@@ -225,14 +266,14 @@ pub(crate) fn discrete_r(
                     -a[(i, j)]
                 }
             });
-            let bc = &b * c;
+            let bc = product(b.as_ref(), c, threads);
             // C B^T = (B C)^T when C is symmetric (the symmetric problems): one product fewer.
             let cbt = if exactly_symmetric(c) {
                 bc.transpose().to_owned()
             } else {
-                c * b.transpose()
+                product(c, b.transpose(), threads)
             };
-            let bcbt = &bc * b.transpose();
+            let bcbt = product(bc.as_ref(), b.transpose(), threads);
             (bc, cbt, bcbt)
         };
         let n = a.nrows();
@@ -273,10 +314,11 @@ pub(crate) fn continuous_r(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
+    threads: usize,
 ) -> (Mat<f64>, f64) {
     let (ac, cat) = match Band::of(a) {
         Some(band) => (band.left(c), band.right_t(c)),
-        None => (a * c, c * a.transpose()),
+        None => (product(a, c, threads), product(c, a.transpose(), threads)),
     };
     let r = &ac + cat + b;
     let n = r.norm_l2();
@@ -302,19 +344,24 @@ pub(crate) fn bandwidth(a: MatRef<'_, f64>) -> usize {
     w
 }
 
-/// `X Y`, in `O(n^2 w)` when `X` is banded with half-bandwidth `w <= n/16`.
-pub(crate) fn mul_left(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
+/// `X Y`, in `O(n^2 w)` when `X` is banded with half-bandwidth `w <= n/16`, else dense on
+/// up to `threads` threads (bit-identical).
+pub(crate) fn mul_left(x: MatRef<'_, f64>, y: MatRef<'_, f64>, threads: usize) -> Mat<f64> {
     match Band::of(x) {
         Some(band) => band.left(y),
-        None => x * y,
+        None => product(x, y, threads),
     }
 }
 
-/// `A X A^T`, banded-aware, column by column (no strided passes).
-pub(crate) fn a_x_at(a: MatRef<'_, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
+/// `A X A^T`, banded-aware, column by column (no strided passes); dense on up to `threads`
+/// threads.
+pub(crate) fn a_x_at(a: MatRef<'_, f64>, x: MatRef<'_, f64>, threads: usize) -> Mat<f64> {
     match Band::of(a) {
         Some(band) => band.right_t(band.left(x).as_ref()),
-        None => a * x * a.transpose(),
+        None => {
+            let ax = product(a, x, threads);
+            product(ax.as_ref(), a.transpose(), threads)
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! Symmetric fast path: `A = Q L Q^T`.
 
+use super::threads::{self, product};
 use super::Path;
 use super::{
     accept, check_finite, check_shapes, continuous_r, discrete_r, is_symmetric, mul_left, refine,
@@ -8,8 +9,7 @@ use super::{
 use crate::TheoryError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::linalg::matmul::triangular::{matmul, BlockStructure};
-use faer::{Accum, Col, Mat, MatRef, Par, Side};
+use faer::{Col, Mat, MatRef, Par, Side};
 
 /// `A = Q L Q^T` from the lower triangle of `A`: `Q` and the diagonal of `L`.
 /// A tridiagonal `A` (the explicit diffusion maps) goes straight to faer's tridiagonal
@@ -59,20 +59,22 @@ fn lower_tridiagonal(a: MatRef<'_, f64>) -> bool {
 
 /// `Q [ (Q^T S Q)_ij / den(i, j) ] Q^T`. With `sym` (a symmetric problem) `Q^T S Q` and the
 /// result are symmetric: one triangle of each is computed by a triangular product (half the
-/// flops of a full one) and mirrored.
+/// flops of a full one) and mirrored. The products run on up to `threads` threads with the
+/// bits of one ([`super::threads`]).
 fn transformed(
     q: &Mat<f64>,
     s: MatRef<'_, f64>,
     den: impl Fn(usize, usize) -> f64,
     sym: bool,
+    threads: usize,
 ) -> Mat<f64> {
     let n = q.nrows();
     let mut y;
     if sym {
         // Q^T (S Q), the first product banded-aware, the second the lower triangle only.
-        let sq = mul_left(s, q.as_ref());
+        let sq = mul_left(s, q.as_ref(), threads);
         y = Mat::<f64>::zeros(n, n);
-        lower_product(y.as_mut(), q.transpose(), sq.as_ref());
+        threads::lower_product(y.as_mut(), q.transpose(), sq.as_ref(), threads);
         for j in 0..n {
             for i in j..n {
                 y[(i, j)] /= den(i, j);
@@ -81,38 +83,23 @@ fn transformed(
         mirror_lower(&mut y);
     } else {
         // Q^T S Q = (S^T Q)^T Q
-        let stq = mul_left(s.transpose(), q.as_ref());
-        y = stq.transpose() * q;
+        let stq = mul_left(s.transpose(), q.as_ref(), threads);
+        y = product(stq.transpose(), q.as_ref(), threads);
         for j in 0..n {
             for i in 0..n {
                 y[(i, j)] /= den(i, j);
             }
         }
     }
-    let qy = q * &y;
+    let qy = product(q.as_ref(), y.as_ref(), threads);
     if sym {
         let mut c = Mat::<f64>::zeros(n, n);
-        lower_product(c.as_mut(), qy.as_ref(), q.transpose());
+        threads::lower_product(c.as_mut(), qy.as_ref(), q.transpose(), threads);
         mirror_lower(&mut c);
         c
     } else {
-        qy * q.transpose()
+        product(qy.as_ref(), q.transpose(), threads)
     }
-}
-
-/// The lower triangle of `dst = lhs rhs` (the strict upper triangle is left alone).
-fn lower_product(dst: faer::MatMut<'_, f64>, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) {
-    matmul(
-        dst,
-        BlockStructure::TriangularLower,
-        Accum::Replace,
-        lhs,
-        BlockStructure::Rectangular,
-        rhs,
-        BlockStructure::Rectangular,
-        1.0,
-        Par::Seq,
-    );
 }
 
 fn mirror_lower(m: &mut Mat<f64>) {
@@ -171,6 +158,23 @@ impl Stein {
 /// If `A` and `S` are not square of the same size.
 #[track_caller]
 pub fn discrete_symmetric(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyapunov, TheoryError> {
+    discrete_symmetric_with(a, s, 1)
+}
+
+/// [`discrete_symmetric`] with its dense products on up to `threads` threads (`0` and `1`:
+/// one); the result is bit-identical for any `threads` ([`super::threads`]).
+///
+/// # Errors
+/// As [`discrete_symmetric`].
+///
+/// # Panics
+/// As [`discrete_symmetric`].
+#[track_caller]
+pub fn discrete_symmetric_with(
+    a: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, s);
     check_finite(a, "A")?;
     check_finite(s, "S")?;
@@ -181,8 +185,8 @@ pub fn discrete_symmetric(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Lyap
         return Err(TheoryError::Unstable { radius });
     }
     let sym = is_symmetric(s, 1e-15);
-    let solve = |r: MatRef<'_, f64>| transformed(&q, r, |i, j| stein.den(i, j), sym);
-    let (c, r, residual) = refine(s, solve, |c| discrete_r(a, s, c));
+    let solve = |r: MatRef<'_, f64>| transformed(&q, r, |i, j| stein.den(i, j), sym, threads);
+    let (c, r, residual) = refine(s, solve, |c| discrete_r(a, s, c, threads));
     accept(solution(
         a,
         s,
@@ -208,6 +212,23 @@ pub fn continuous_symmetric(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
 ) -> Result<Lyapunov, TheoryError> {
+    continuous_symmetric_with(a, b, 1)
+}
+
+/// [`continuous_symmetric`] with its dense products on up to `threads` threads (`0` and
+/// `1`: one); the result is bit-identical for any `threads`.
+///
+/// # Errors
+/// As [`continuous_symmetric`].
+///
+/// # Panics
+/// As [`continuous_symmetric`].
+#[track_caller]
+pub fn continuous_symmetric_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    threads: usize,
+) -> Result<Lyapunov, TheoryError> {
     check_shapes(a, b);
     check_finite(a, "A")?;
     check_finite(b, "B")?;
@@ -217,8 +238,8 @@ pub fn continuous_symmetric(
         return Err(TheoryError::UnstableContinuous { abscissa });
     }
     let sym = is_symmetric(b, 1e-15);
-    let solve = |r: MatRef<'_, f64>| transformed(&q, r, |i, j| -(l[i] + l[j]), sym);
-    let (c, r, residual) = refine(b, solve, |c| continuous_r(a, b, c));
+    let solve = |r: MatRef<'_, f64>| transformed(&q, r, |i, j| -(l[i] + l[j]), sym, threads);
+    let (c, r, residual) = refine(b, solve, |c| continuous_r(a, b, c, threads));
     accept(solution(
         a,
         b,
@@ -346,7 +367,7 @@ mod tests {
         let strided = x.transpose();
         let band = Band::of(a.as_ref()).unwrap();
         for y in [x.as_ref(), strided] {
-            assert!(rel(&mul_left(a.as_ref(), y), &(&a * y)) < 1e-15);
+            assert!(rel(&mul_left(a.as_ref(), y, 1), &(&a * y)) < 1e-15);
             assert!(rel(&band.right_t(y), &(y * a.transpose())) < 1e-15);
             assert!(
                 rel(
@@ -354,8 +375,8 @@ mod tests {
                     &((Mat::<f64>::identity(n, n) - &a) * y)
                 ) < 1e-15
             );
-            assert!(rel(&a_x_at(a.as_ref(), y), &(&a * y * a.transpose())) < 1e-15);
-            assert!(rel(&mul_left(a.transpose(), y), &(a.transpose() * y)) < 1e-15);
+            assert!(rel(&a_x_at(a.as_ref(), y, 1), &(&a * y * a.transpose())) < 1e-15);
+            assert!(rel(&mul_left(a.transpose(), y, 1), &(a.transpose() * y)) < 1e-15);
         }
     }
 
