@@ -188,5 +188,48 @@ fn post_processing(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, post_processing);
+/// The Lyapunov paths on 1 and 2 threads (`lyapunov::*_with`, the same bits for any thread
+/// count): the dense products and the solves with `V` split by output columns; the
+/// eigendecompositions stay on one thread. One solve per iteration at n = 1000 (the large
+/// sizes of docs/performance.md, n = 2000 and 4000, are timed once each by the `scaling`
+/// binary: `cargo run --release -p ar-benches --bin scaling -- lyapunov`).
+fn lyapunov_scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("lyapunov_scaling");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5));
+    let n = 1000;
+    let lam = 0.025;
+    let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
+        0 => 1.0 - 2.0 * lam,
+        1 => lam,
+        _ => 0.0,
+    });
+    let s = Mat::<f64>::identity(n, n);
+    let step = hybrid(n);
+    for threads in [1usize, 2] {
+        g.bench_with_input(
+            BenchmarkId::new(format!("symmetric_{threads}_threads"), n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    lyapunov::discrete_symmetric_with(a.as_ref(), s.as_ref(), threads).unwrap()
+                })
+            },
+        );
+        g.bench_with_input(
+            BenchmarkId::new(format!("general_{threads}_threads"), n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    lyapunov::discrete_general_with(step.a.as_ref(), step.sigma.as_ref(), threads)
+                        .unwrap()
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, post_processing, lyapunov_scaling);
 criterion_main!(benches);

@@ -59,3 +59,56 @@ pub fn small_walkers() -> (ar_particles::GaussianWalkers, f64, ar_core::seed::Si
     }
     (w, rho, rng)
 }
+
+/// The particle method of a [`scaling_hybrid`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScalingKind {
+    /// Lattice walkers in the left half (cells `1..=M/2`), as `configs/perf/theory-m2000.toml`.
+    Lattice,
+    /// Gaussian walkers in the left 22 % (cells `1..=0.22 M`), as the small hybrid.
+    Gaussian,
+}
+
+impl ScalingKind {
+    /// `lattice` or `gaussian`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScalingKind::Lattice => "lattice",
+            ScalingKind::Gaussian => "gaussian",
+        }
+    }
+}
+
+/// The hybrids of the scaling tables of docs/performance.md: `m` cells on `[0, 1]`,
+/// `per_cell` walkers per cell at both reservoirs (`rho = per_cell / dx`), the particle
+/// block of `kind` at the left end, a stochastic explicit continuum beyond,
+/// `lambda = 0.025`, particles first.
+pub fn scaling_hybrid(m: usize, kind: ScalingKind, per_cell: f64) -> DiffusionSystem {
+    let grid = Grid::new(m, 1.0).unwrap();
+    let rho = per_cell / grid.dx();
+    let (particle, cells) = match kind {
+        ScalingKind::Lattice => (ParticleKind::LatticeWalkers, m / 2),
+        ScalingKind::Gaussian => (ParticleKind::GaussianWalkers, (m * 22).div_ceil(100)),
+    };
+    DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: rho,
+        right_density: rho,
+        dt: 0.025 * grid.dx() * grid.dx(),
+        layout: Layout {
+            particle,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..cells,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::ParticlesFirst,
+            substeps: 1,
+        },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
+    }
+}

@@ -7,8 +7,9 @@
 //! every replica's statistics and final state until it merges them, and the theory is
 //! solved while they are held. The statistics are [`ar_driver::Plan::statistics_bytes`]; the
 //! state is a few vectors per cell plus, for Gaussian walkers, a position per expected
-//! walker (twice, for the step's scratch); the theory is about `12 n^2` doubles for the
-//! Lyapunov solve of `n` states and `2 M^2` per lag.
+//! walker (twice, for the step's scratch); the theory is [`ar_theory::theory_cost`]: the
+//! dense `n x n` matrices its solver path holds at once (9 for the symmetric path, 13 for
+//! the general one), or the answer's `4 M^2` doubles and `3 M^2` per lag if more.
 //!
 //! The memory available is `MemAvailable` of `/proc/meminfo`, or the bytes in the
 //! environment variable `ARSIM_MEMORY_LIMIT` when set (a batch job's allocation, or a test).
@@ -78,19 +79,9 @@ fn max_density(d: &ar_core::system::DiffusionSystem) -> f64 {
         .max(d.initial_density.unwrap_or(0.0))
 }
 
-/// The theory: the Lyapunov solve on `n` states (about 12 dense `n x n` matrices: the
-/// step map, the noise, the solution, the eigenvectors and the products' workspace) and
-/// `2 M^2` doubles per lag (`A^k C` and its product).
+/// The theory's peak bytes with `lags` lags ([`ar_theory::theory_cost`]).
 pub fn theory_bytes(sys: &System, lags: usize) -> f64 {
-    let m = sys.cells() as f64;
-    let n = match sys {
-        System::Diffusion(_) => m + 6.0,
-        System::Train(_) => 2.0 * m + 4.0,
-        // The cell covariance (the hybrid's closed moment equation is capped at 3000
-        // unknowns by the theory itself).
-        System::Exclusion(_) => m + 6.0,
-    };
-    F64 * (12.0 * n * n + 2.0 * lags as f64 * m * m)
+    ar_theory::theory_cost(sys, lags).bytes
 }
 
 /// The memory this process may use: `ARSIM_MEMORY_LIMIT` bytes if set, else
@@ -212,16 +203,17 @@ fn lag_share(sys: &System, plan: &Plan) -> f64 {
     (all - none) / all
 }
 
-/// Refuse a theory (`arsim theory`, or a run's theory) whose estimate exceeds the memory
-/// available.
+/// Refuse a theory (`arsim theory`, or a run's theory) whose estimate
+/// ([`ar_theory::theory_cost`]) exceeds the memory available.
 ///
 /// # Errors
-/// One line naming `grid.cells` (or `measure.lags`) with the estimate.
+/// One line naming `grid.cells` (or `measure.lags`, when the theory fits without them)
+/// with the estimate, the dense matrices it holds and the limit.
 pub fn check_theory(sys: &System, lags: usize) -> Result<(), ConfigError> {
     check_counts(sys)?;
-    let need = theory_bytes(sys, lags);
+    let cost = ar_theory::theory_cost(sys, lags);
     let have = available()?;
-    if need <= have {
+    if cost.bytes <= have {
         return Ok(());
     }
     let key = if theory_bytes(sys, 0) <= have {
@@ -230,15 +222,35 @@ pub fn check_theory(sys: &System, lags: usize) -> Result<(), ConfigError> {
         format!("grid.cells = {}", sys.cells())
     };
     Err(ConfigError(format!(
-        "{key}: the theory needs an estimated {}, more than the {} available (set ARSIM_MEMORY_LIMIT to change the limit)",
-        gb(need),
-        gb(have)
+        "{key}: the theory needs an estimated {} ({} dense {n} x {n} matrices at once), more than the {} available (set ARSIM_MEMORY_LIMIT to change the limit)",
+        gb(cost.bytes),
+        cost.matrices,
+        gb(have),
+        n = cost.states,
     )))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The theory estimate of limits is the library's, and grows as `M^2`.
+    #[test]
+    fn theory_estimate_is_the_library_cost() {
+        let sys = |m: usize| {
+            crate::config::parse(&format!(
+                "[grid]\ncells = {m}\nlength = 1.0\n[physics]\nmodel = \"diffusion\"\nleft_density = 1000.0\nright_density = 1000.0\n[method]\nparticle = \"lattice-walkers\"\ncontinuum = \"stochastic\"\nscheme = \"explicit\"\ninterface = {}\n[time]\ndt_fraction = 0.05\nsteps = 1000\n",
+                m / 2
+            ))
+            .unwrap()
+            .resolve()
+            .unwrap()
+        };
+        let (a, b) = (theory_bytes(&sys(1000), 0), theory_bytes(&sys(2000), 0));
+        assert_eq!(a, ar_theory::theory_cost(&sys(1000), 0).bytes);
+        let base = ar_theory::cost::BASE;
+        assert!(((b - base) / (a - base) - 4.0).abs() < 1e-9, "{a} {b}");
+    }
 
     #[test]
     fn statistics_grow_with_cells_squared_and_lags() {

@@ -25,6 +25,7 @@
 //! - [`Stationary`]: mean, covariance, two-time correlations `A^k C`, periodograms;
 //! - [`StructureFactor`]: `S(k)` for every `k` by one pass over `C` and a cosine sum, `O(M^2)`,
 //!   for theory and measured covariances alike; the modes are [`ar_core::sine_mode`];
+//! - [`cost`]: [`theory_cost`], the memory and work of a theory before it runs;
 //! - [`exclusion`]: the exact references of the exclusion process (TASEP by the matrix
 //!   product, the symmetric chain's closed second moments and Spohn's closed form, the ring,
 //!   the shock diffusion) and the exact covariance of the symmetric exclusion PDE.
@@ -76,6 +77,7 @@
 #![deny(missing_docs)]
 
 pub mod affine;
+pub mod cost;
 pub mod diffusion;
 mod error;
 pub mod exclusion;
@@ -87,6 +89,7 @@ mod structure;
 pub mod train;
 
 pub use affine::{Lin, LinearStep, StepBuilder};
+pub use cost::{theory_cost, TheoryCost};
 pub use error::TheoryError;
 pub use lags::PLAIN_BUDGET;
 pub use moments::{
