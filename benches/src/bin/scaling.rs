@@ -20,7 +20,9 @@
 //! (`ar_theory::lyapunov::*_with`): the symmetric path on the explicit diffusion map
 //! `A = I + lambda Lap` (tridiagonal, spectral radius `1 - O(lambda / n^2)`) and the
 //! general path on the refluxing lattice / stochastic explicit hybrid (`substeps = 2`),
-//! the cases of `benches/benches/theory.rs`; wall and CPU time of the process.
+//! the cases of `benches/benches/theory.rs`; wall and CPU time of the process, and (general
+//! path, one thread) the CPU time of faer's real eigendecomposition of the same `A` alone
+//! (`Mat::eigen`: eigenvalues and right eigenvectors, as the solver asks).
 //!
 //! `estimate`: `ar_theory::theory_cost` (bytes, multiply-adds) of the system of
 //! `configs/perf/theory-m2000.toml` at `M` cells (lattice walkers in the left half,
@@ -149,6 +151,14 @@ fn cpu_seconds() -> f64 {
     (ticks(11) + ticks(12)) / 100.0
 }
 
+/// CPU seconds of faer's real eigendecomposition with right eigenvectors alone (one thread,
+/// as in the general path).
+fn eigen_cpu(a: faer::MatRef<'_, f64>) -> f64 {
+    let c = cpu_seconds();
+    let _ = std::hint::black_box(a.eigen().expect("eigendecomposition"));
+    cpu_seconds() - c
+}
+
 fn lyapunov_row(n: usize) {
     let (a, s) = explicit_map(n);
     let step = refluxing_hybrid(n);
@@ -169,8 +179,13 @@ fn lyapunov_row(n: usize) {
             }
             .expect("a stable map");
             let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+            let eig = if threads == 1 && path == "general" {
+                format!("{:.2}", eigen_cpu(a))
+            } else {
+                String::new()
+            };
             println!(
-                "{path},{n},{threads},{wall:.3},{cpu:.2},{},{:.2e}",
+                "{path},{n},{threads},{wall:.3},{cpu:.2},{},{:.2e},{eig}",
                 sol.solver, sol.residual
             );
         }
@@ -209,7 +224,7 @@ fn main() {
             }
         }
         "lyapunov" => {
-            println!("path,n,threads,wall_s,cpu_s,solver,residual");
+            println!("path,n,threads,wall_s,cpu_s,solver,residual,eigen_cpu_s");
             for n in pick(&[500, 1000, 2000, 4000]) {
                 lyapunov_row(n);
             }
