@@ -239,7 +239,7 @@ mod tests {
     fn theory_estimate_is_the_library_cost() {
         let sys = |m: usize| {
             crate::config::parse(&format!(
-                "[grid]\ncells = {m}\nlength = 1.0\n[physics]\nmodel = \"diffusion\"\nleft_density = 1000.0\nright_density = 1000.0\n[method]\nparticle = \"lattice-walkers\"\ncontinuum = \"stochastic\"\nscheme = \"explicit\"\ninterface = {}\n[time]\ndt_fraction = 0.05\nsteps = 1000\n",
+                "[grid]\ncells = {m}\nlength = 1.0\n[physics]\nmodel = \"diffusion\"\ndiffusion = 1.0\nleft_density = 1000.0\nright_density = 1000.0\n[method]\nparticle = \"lattice-walkers\"\ncontinuum = \"stochastic\"\nscheme = \"explicit\"\ninterface = {}\n[time]\ndt_fraction = 0.05\nsteps = 1000\n",
                 m / 2
             ))
             .unwrap()

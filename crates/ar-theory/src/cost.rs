@@ -28,8 +28,9 @@
 use ar_core::system::{ContinuumKind, Coupling, ParticleKind, Scheme, System};
 
 /// Bytes of the program itself that any theory holds (code, tables, the config, output
-/// buffers): the peak resident memory of `arsim theory` on a 20-cell system.
-pub const BASE: f64 = 8.0e6;
+/// buffers): the peak resident memory of `arsim theory` on a 20-cell system is 7.8 MB; 10 MB
+/// also covers the freed blocks below 32 MB that the allocator keeps (docs/performance.md).
+pub const BASE: f64 = 1.0e7;
 
 /// The path a theory is priced by (see the module page).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
