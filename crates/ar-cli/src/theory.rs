@@ -7,7 +7,8 @@ use ar_core::stats::CovarianceStats;
 pub use ar_theory::{Lag, Moments, TheoryError};
 
 /// The theory of `sys` at `lags`, with the expected periodograms of `spectrum` where the
-/// system has a one-step map.
+/// system has a one-step map, its dense products on `threads` threads (0: one per core;
+/// the bits do not depend on it, [`ar_theory::moments_with`]).
 ///
 /// # Errors
 /// As [`ar_theory::moments`]: the system has no exact theory, or a solve failed.
@@ -15,20 +16,25 @@ pub fn exact_with(
     sys: &System,
     lags: &[usize],
     spectrum: Option<&ar_driver::SpectrumLayout>,
+    threads: usize,
 ) -> Result<Moments, TheoryError> {
     let request = ar_theory::Request {
         lags: lags.to_vec(),
         spectrum: spectrum.cloned(),
     };
-    ar_theory::moments(sys, &request)
+    let threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    ar_theory::moments_with(sys, &request, threads)
 }
 
-/// [`exact_with`] without a spectrum.
+/// [`exact_with`] without a spectrum, on every core.
 ///
 /// # Errors
 /// As [`exact_with`].
 pub fn exact(sys: &System, lags: &[usize]) -> Result<Moments, TheoryError> {
-    exact_with(sys, lags, None)
+    exact_with(sys, lags, None, 0)
 }
 
 /// The measured structure factor `S(k) = phi_k^T C phi_k`, `k = 1..=M`, of all samples and
@@ -54,17 +60,18 @@ pub fn relaxation_steps(sys: &System) -> Option<f64> {
 pub struct Pending(std::sync::mpsc::Receiver<Result<Moments, TheoryError>>);
 
 impl Pending {
-    /// Start [`exact_with`] for `sys`.
+    /// Start [`exact_with`] for `sys` on `threads` threads.
     pub fn start(
         sys: &System,
         lags: &[usize],
         spectrum: Option<&ar_driver::SpectrumLayout>,
+        threads: usize,
     ) -> Self {
         let (tx, rx) = std::sync::mpsc::channel();
         let (sys, lags, spectrum) = (sys.clone(), lags.to_vec(), spectrum.cloned());
         std::thread::spawn(move || {
             // The receiver is gone only when the process stops waiting (an interrupt).
-            let _ = tx.send(exact_with(&sys, &lags, spectrum.as_ref()));
+            let _ = tx.send(exact_with(&sys, &lags, spectrum.as_ref(), threads));
         });
         Pending(rx)
     }

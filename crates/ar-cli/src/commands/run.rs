@@ -86,7 +86,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     // we stop cleanly with 130 or 143.
     let signals = run::Signals::install().context("installing the SIGINT/SIGTERM handlers")?;
     // The theory is computed meanwhile; an interrupt waits for neither.
-    let pending = theory::Pending::start(&sys, &opt.lags, opt.spectrum.as_ref());
+    let pending = theory::Pending::start(&sys, &opt.lags, opt.spectrum.as_ref(), opt.threads);
     let interrupted = |owner: &mut RunDir, what: String| -> anyhow::Error {
         owner.release();
         Interrupted {
@@ -129,7 +129,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> anyhow::Result<()> 
     let owner = RunDir::claim(out, Claim::Fresh { force })?;
     let cfg = &shard.config;
     let opt = Meta::of_shard(&shard).options(&sys, 1);
-    let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref());
+    let th = theory::exact_with(&sys, &opt.lags, opt.spectrum.as_ref(), 0);
     let files = run_files(cfg, &sys, &opt, &shard.result, &th, &None, None)?;
     owner.publish(&files, |d| {
         ar_plot::plot_run(d).context("drawing the plots")

@@ -25,7 +25,7 @@ pub fn theory(config: &Path, out: Option<PathBuf>, force: bool) -> anyhow::Resul
         .flatten();
     let dir = out.unwrap_or_else(|| default_out(config, "-theory"));
     let owner = RunDir::claim(&dir, Claim::Fresh { force })?;
-    let th = theory::exact_with(&sys, &cfg.measure.lags, spectrum.as_ref())
+    let th = theory::exact_with(&sys, &cfg.measure.lags, spectrum.as_ref(), 0)
         .map_err(|r| ConfigError(format!("no exact theory for this config: {r}")))?;
     owner.publish(&theory_files(&cfg, &sys, &th)?, |_| Ok(()))?;
     println!(
