@@ -1,4 +1,4 @@
-//! The explicit train continuum against its exact discrete-time theory (SPEC §5–6):
+//! The explicit train continuum against its exact discrete-time theory (docs/models.md):
 //! stochastic (every face noisy), half-stochastic (`noisy_faces`), deterministic.
 //! `M = 10`, `tau = 1`, `dt = 0.25` (`lambda = dt/(2 tau) = 0.125`, large enough that the
 //! discrete-time covariance differs visibly from the continuous-time one), platforms

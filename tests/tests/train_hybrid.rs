@@ -1,4 +1,4 @@
-//! Train-model hybrids (SPEC §5; the article's figures 6 and 7 at a smaller size):
+//! Train-model hybrids (docs/models.md; the article's figures 6 and 7 at a smaller size):
 //! particle trains `0..5`, continuum trains `5..10`, `tau = 1`, platforms `(1000, -1)` and
 //! `(3000, +1)` (both gradients), Poisson handshakes, the article's step
 //! `dt = dt_max / 20 = 0.05 tau` (`lambda = r dt = 0.025`), sampled once per `tau`.

@@ -1,4 +1,4 @@
-//! The event-driven particle trains against the linear-noise theory (SPEC §5–6), pure
+//! The event-driven particle trains against the linear-noise theory (docs/models.md), pure
 //! particle runs (`continuum = none`), `M = 10`, `tau = 1`, sampled once per `tau`.
 //!
 //! The linear-noise theory neglects `O(1/nbar)` corrections of the velocity statistics
@@ -36,7 +36,7 @@ const BURN: u64 = 400; // 200 tau, eight times the slowest relaxation time (~25 
 fn velocity_gradient_gives_the_tent() {
     let sys = system(M, (200.0, -1.0), (200.0, 1.0), DT);
     let t = linear_noise(&sys).unwrap();
-    // The theory equals the closed form of SPEC §6 at uniform density.
+    // The theory equals the closed form of docs/models.md at uniform density.
     let exact = uniform_velocity_covariance(M, 200.0, 2.0 / (M + 1) as f64);
     for i in 0..M {
         for j in 0..M {

@@ -7,7 +7,7 @@ use ar_core::system::{ExclusionStart, ExclusionSystem, Layout, System};
 use ar_core::Boundary;
 
 impl Config {
-    /// Resolve `physics.model = "exclusion"` (SPEC: right_rate, left_rate, left_density,
+    /// Resolve `physics.model = "exclusion"` (docs/exclusion.md: right_rate, left_rate, left_density,
     /// right_density, sites_per_cell; `grid.length` is not read, `dx = sites_per_cell`).
     pub(crate) fn resolve_exclusion(&self, layout: Layout) -> Result<System, ConfigError> {
         let p = &self.physics;

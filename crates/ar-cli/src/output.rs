@@ -1,4 +1,4 @@
-//! Output files of SPEC §8, written atomically: every file is first written in full to a
+//! Output files of docs/user-guide.md, written atomically: every file is first written in full to a
 //! hidden temporary name inside the output folder and then renamed into place, and all
 //! contents are produced before the first file is written, so a failed run leaves no
 //! partial results and an interrupted write never leaves a truncated file.

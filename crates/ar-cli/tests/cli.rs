@@ -1,5 +1,5 @@
 //! The CLI as a user meets it: bad input is refused with one line and exit code 2 and no
-//! output; runs write the files of SPEC §8; results do not depend on the thread count.
+//! output; runs write the files of docs/user-guide.md; results do not depend on the thread count.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,7 +1,7 @@
 //! Outer boundaries of a diffusion domain and the linear reaction network.
 //!
 //! - [`Boundary`]: what lies beyond one end of the domain: a reservoir (the Dirichlet
-//!   data of SPEC §1), a wall (no flux) or the other end (periodic).
+//!   data of docs/models.md), a wall (no flux) or the other end (periodic).
 //! - [`Reactions`]: `0 -> A` at rate `k1` per unit length and `A -> 0` at rate `k2` per
 //!   particle, with the per-step probabilities and means the methods draw from.
 

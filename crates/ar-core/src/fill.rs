@@ -3,7 +3,7 @@ use rand_distr::{Distribution, Poisson};
 use serde::{Deserialize, Serialize};
 
 /// How a reservoir, handshake or initial cell is filled with particles from a mean count
-/// `m = rho dx` (SPEC §2).
+/// `m = rho dx` (docs/algorithms.md).
 ///
 /// The article stresses that both the mean and the variance near a coupling interface
 /// depend on this choice, so both rules are offered and neither is hidden.

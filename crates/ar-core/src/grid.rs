@@ -4,7 +4,7 @@
 use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
-/// A uniform 1-D finite-volume grid on `[0, L]` (SPEC §1).
+/// A uniform 1-D finite-volume grid on `[0, L]` (docs/models.md).
 ///
 /// Cells are numbered `0..cells` in code (the article's `1..M`); cell `i` has centre
 /// `(i + 1/2) dx`. Face `f = 0..=cells` lies at `x = f dx`; face `f` separates cells `f-1`

@@ -3,7 +3,7 @@
 //! Everything the particle crate (`ar-particles`), the continuum crate (`ar-spde`), the
 //! coupler (`ar-coupling`) and the CLI have in common lives here, and nothing else:
 //!
-//! - [`Grid`]: the 1-D finite-volume grid of SPEC §1 (`M` cells of width `dx = L/M`);
+//! - [`Grid`]: the 1-D finite-volume grid of docs/models.md (`M` cells of width `dx = L/M`);
 //! - [`Fill`]: the `poisson` / `rounded` rules that put particles into reservoir and
 //!   handshake cells;
 //! - [`Boundary`], [`Reactions`]: reservoir, wall or periodic ends, and the linear reactions

@@ -45,7 +45,7 @@ pub trait Conserved:
     /// Split a signed transfer into what entered and what left, component by component
     /// (both parts non-negative).
     fn split(self) -> (Self, Self);
-    /// The state `a + t (b - a)` between two states (the handshake of a substep, SPEC §4).
+    /// The state `a + t (b - a)` between two states (the handshake of a substep, docs/algorithms.md).
     fn lerp(a: Self::State, b: Self::State, t: f64) -> Self::State;
     /// The state `a` with the amount `q` added at `per_amount` of state per unit amount
     /// (a density `a + per_amount q` for diffusion; passengers and momentum for a train):
@@ -178,7 +178,7 @@ pub enum Edge<Q: Conserved = f64> {
     /// method's own flux across the face (plus noise on a noisy face).
     Density(Q::State),
     /// The net amount that crossed the end face *into* the block during the step,
-    /// prescribed by the coupler (the particle transfer of flux coupling, SPEC §4).
+    /// prescribed by the coupler (the particle transfer of flux coupling, docs/algorithms.md).
     Transfer(Q),
 }
 
@@ -342,7 +342,7 @@ pub trait ContinuumMethod {
         right: Edge<Self::Q>,
         rng: &mut R,
     ) -> (Self::Q, Self::Q);
-    /// How many times a cell was found negative after a step (SPEC §3).
+    /// How many times a cell was found negative after a step (docs/algorithms.md).
     fn negative_events(&self) -> u64;
     /// What the reaction term of the last step created and destroyed in the block,
     /// `(created, destroyed)`, both non-negative (zero without reactions). With them,

@@ -1,5 +1,5 @@
 //! Online statistics: means and full covariances, numerically stable and mergeable, with
-//! batch-means standard errors (SPEC §7).
+//! batch-means standard errors (docs/validation.md).
 //!
 //! [`Moments`] holds a count, a mean vector and the centred second-moment matrix
 //! `M2 = sum (x - mean)(x - mean)^T`. Two of them merge exactly by the pairwise formula of

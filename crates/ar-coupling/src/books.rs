@@ -3,7 +3,7 @@
 use ar_core::{Conserved, Crossings, MassMomentum};
 use serde::{Deserialize, Serialize};
 
-/// The mass books of a run (SPEC §4): total mass = particles + continuum mass.
+/// The mass books of a run (docs/algorithms.md): total mass = particles + continuum mass.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct MassBalance {
     /// Total mass at construction.

@@ -1,4 +1,4 @@
-//! The one coupler (SPEC §4, §5; the step is written out in `docs/algorithms.md`).
+//! The one coupler (docs/algorithms.md; the step is written out in `docs/algorithms.md`).
 //!
 //! [`Hybrid`] is generic over any [`ParticleMethod`] and [`ContinuumMethod`] that carry the
 //! same [`Conserved`] quantity: a particle block (possibly absent) and up to two continuum
@@ -109,7 +109,7 @@ impl<P: ParticleMethod, C: ContinuumMethod<Q = P::Q>> HybridBuilder<P, C> {
     }
 
     /// Unequal steps with refluxing: the continuum steps `substeps` particle steps at once
-    /// (SPEC §4). Without this call the coupling is `particles-first` with equal steps.
+    /// (docs/algorithms.md). Without this call the coupling is `particles-first` with equal steps.
     pub fn reflux(mut self, substeps: usize) -> Self {
         self.substeps = Some((Coupling::Reflux, substeps));
         self

@@ -1,4 +1,4 @@
-//! Train-model systems built from a [`TrainSystem`] (SPEC §5): event-driven particle trains
+//! Train-model systems built from a [`TrainSystem`] (docs/models.md): event-driven particle trains
 //! (`ar_particles::trains::Trains`) on `layout.particle_cells` and the explicit train
 //! continuum (`ar_spde::train::TrainContinuum`) beside them, in the generic [`Hybrid`] with
 //! mass *and* momentum as the conserved quantity (`ar_core::MassMomentum`):

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 /// step is bounded independently of the number of walkers per cell (one binomial per cell;
 /// the right hops one random bit per hop while there are at most 1024, a second binomial
 /// beyond), and its mean is exactly the explicit finite-difference scheme:
-/// `E[N'] = (I + lambda Lap_D) N + b` (SPEC §2).
+/// `E[N'] = (I + lambda Lap_D) N + b` (docs/algorithms.md).
 ///
 /// Ends: at a *wall* nothing is injected and the walkers that would hop out
 /// through it stay in the end cell (`N_0' = N_0 - R_0 + L_1` on the left); on a *ring*

@@ -1,4 +1,4 @@
-//! Particle methods for diffusion (SPEC §2), in `trains` for the train model, and in
+//! Particle methods for diffusion (docs/algorithms.md), in `trains` for the train model, and in
 //! [`exclusion`] the exclusion process on sites ([`Exclusion`]).
 //!
 //! Both diffusion methods run over one *block* of cells (local numbering `0..cells`) with a

@@ -1,5 +1,5 @@
 //! The event-driven particle method of the generalized train model (Baras, Malek Mansour,
-//! Garcia, Am. J. Phys. 64 (1996) 1488; SPEC §5).
+//! Garcia, Am. J. Phys. 64 (1996) 1488; docs/models.md).
 //!
 //! A block of `n` trains (local `0..n`) with an end reservoir beyond each end face: an outer
 //! platform, or the handshake train of a continuum block. Each train passenger jumps at rate

@@ -9,7 +9,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// A finite-volume diffusion block, deterministic or fluctuating, explicit or
-/// Crank–Nicolson (SPEC §3; the exact step is docs/algorithms.md "Continuum diffusion").
+/// Crank–Nicolson (docs/algorithms.md; the exact step is docs/algorithms.md "Continuum diffusion").
 ///
 /// Built once by [`Diffusion::new`], which validates everything; a
 /// [`step`](ContinuumMethod::step) never fails and never allocates.

@@ -1,5 +1,5 @@
 //! Continuum methods of the algorithm-refinement workspace: finite-volume diffusion,
-//! deterministic or fluctuating, with an explicit or a Crank–Nicolson step (SPEC §3); in
+//! deterministic or fluctuating, with an explicit or a Crank–Nicolson step (docs/algorithms.md); in
 //! [`train`] the train model's continuum, and in [`exclusion`] the fluctuating exclusion PDE
 //! ([`ExclusionPde`]).
 //!

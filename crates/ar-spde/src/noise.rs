@@ -1,4 +1,4 @@
-//! The white face noise of the fluctuating diffusion equation (SPEC §3).
+//! The white face noise of the fluctuating diffusion equation (docs/algorithms.md).
 //!
 //! On face `f` between densities `a` (left) and `b` (right) of the *old* state the noise
 //! carries `J^noise_f = sqrt(2 D dt / dx * max(0, (a + b)/2)) xi_f` particles left to right,

@@ -3,7 +3,7 @@ use ar_core::system::Scheme;
 use ar_core::Reactions;
 use serde::{Deserialize, Serialize};
 
-/// Parameters of one continuum diffusion block (SPEC §3, docs/algorithms.md "Continuum
+/// Parameters of one continuum diffusion block (docs/algorithms.md, docs/algorithms.md "Continuum
 /// diffusion").
 ///
 /// The block has `cells` cells numbered locally `0..cells` and `cells + 1` faces; face `f`

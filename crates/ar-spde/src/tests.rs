@@ -320,7 +320,7 @@ fn batch_means(samples: &[f64], batches: usize) -> (f64, f64) {
 }
 
 /// Crank–Nicolson's stationary covariance is exactly `rho/dx` with no correlations at any
-/// `dt` (SPEC §3; with the state-dependent amplitude this holds because the noise variance is
+/// `dt` (docs/algorithms.md; with the state-dependent amplitude this holds because the noise variance is
 /// linear in the mean density and the clamp never acts at `rho dx = 100`).
 ///
 /// Threshold: 5 batch-means standard errors with 50 batches (Student t with 49 degrees of

@@ -1,5 +1,5 @@
 //! The train model's continuum: passengers `n_i` and momentum `p_i = n_i v_i` per train,
-//! advanced by the article's explicit directional-flux scheme (its equation (2); SPEC §5).
+//! advanced by the article's explicit directional-flux scheme (its equation (2); docs/models.md).
 //!
 //! Across each face `f` between a left source `a` and a right source `b` (cells of the
 //! block, or what lies beyond an end face) one step of `dt` moves

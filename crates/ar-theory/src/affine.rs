@@ -19,7 +19,7 @@
 //! `Cov(X') = A Cov(X) A^T + E[Sigma(X)]`, and `E[Sigma(X)] = Sigma(Xbar)` because `Sigma`
 //! is affine: the stationary `C = A C A^T + Sigma(Xbar)` is exact. This is how the
 //! cross-correlations between a particle update and the continuum update it feeds are kept
-//! exactly (SPEC §6).
+//! exactly (docs/models.md).
 //!
 //! [`LinearStep::build`] runs a recording twice: once from a zero mean to read `A` and `b`,
 //! once from the stationary mean `(I - A) Xbar = b` to evaluate every `Cov(xi)` at the mean

@@ -1,4 +1,4 @@
-//! Exact second-moment theory of the algorithm-refinement methods (SPEC §6): the referee
+//! Exact second-moment theory of the algorithm-refinement methods (docs/models.md): the referee
 //! every simulation is held against.
 //!
 //! Every method of the workspace is linear in its mean, and its noise covariance is affine

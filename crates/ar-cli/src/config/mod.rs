@@ -1,4 +1,4 @@
-//! The TOML config of SPEC §8: parsing (unknown keys are errors that name the key) and
+//! The TOML config of docs/user-guide.md: parsing (unknown keys are errors that name the key) and
 //! resolution into a validated [`System`].
 
 pub use ar_core::system::System;

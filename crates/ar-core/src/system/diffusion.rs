@@ -91,7 +91,7 @@ impl DiffusionSystem {
     }
 
     /// The linear steady profile `rho(x_i)` between the reservoirs (reservoir cells one
-    /// `dx` outside the first and last cells, SPEC §1).
+    /// `dx` outside the first and last cells, docs/models.md).
     pub fn linear_profile(&self) -> Vec<f64> {
         let m = self.grid.cells;
         (0..m)

@@ -47,7 +47,7 @@ pub enum Param {
 }
 
 impl Param {
-    /// The config key that sets it (SPEC §8).
+    /// The config key that sets it (docs/user-guide.md).
     pub fn key(&self) -> &'static str {
         match self {
             Param::Cells => "grid.cells",

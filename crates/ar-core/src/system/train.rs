@@ -11,7 +11,7 @@ pub struct Platform {
     pub velocity: f64,
 }
 
-/// The generalized train model (SPEC §5): `trains` unit-spaced trains between two platforms.
+/// The generalized train model (docs/models.md): `trains` unit-spaced trains between two platforms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainSystem {
     /// Number of trains `M`.

@@ -1,5 +1,5 @@
 //! Samplers that the hot loops keep between steps, so that a parameter that repeats does
-//! not rebuild its distribution (SPEC §9: a rebuild costs more than the draw).
+//! not rebuild its distribution (docs/performance.md: a rebuild costs more than the draw).
 
 use super::btrs::{btrs_with, BtrsSetup};
 use ar_core::Fill;

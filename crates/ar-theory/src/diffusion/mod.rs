@@ -1,4 +1,4 @@
-//! Exact stationary moments of every diffusion method (SPEC §6), built from an
+//! Exact stationary moments of every diffusion method (docs/models.md), built from an
 //! [`ar_core::system::DiffusionSystem`] exactly per docs/algorithms.md.
 //!
 //! The state is the `M` cell densities (particle cells as `N_i / dx`), sampled at the ends

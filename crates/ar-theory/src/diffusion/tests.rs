@@ -1,4 +1,4 @@
-//! The facts of SPEC §6 and the structure of the step maps.
+//! The facts of docs/models.md and the structure of the step maps.
 
 use super::*;
 use ar_core::system::{ContinuumKind, Coupling, Layout, Scheme};

@@ -1,4 +1,4 @@
-//! Second-moment theory of the train model (SPEC §5–6):
+//! Second-moment theory of the train model (docs/models.md):
 //!
 //! - (a) [`linear_noise`]: the continuous-time linear-noise theory of the event-driven
 //!   particle system;
@@ -388,7 +388,7 @@ pub fn theory(sys: &TrainSystem) -> Result<TrainMoments, TheoryError> {
     }
 }
 
-/// SPEC §6 closed form for uniform density `nbar` and a linear velocity profile with
+/// docs/models.md closed form for uniform density `nbar` and a linear velocity profile with
 /// per-train step `g`: `<dv_i dv_j> = g^2 min(i,j) (M+1-max(i,j)) / ((M+1) nbar)`, 1-based
 /// `i, j` (entry `(i-1, j-1)` of the returned `M x M` matrix).
 pub fn uniform_velocity_covariance(m: usize, nbar: f64, g: f64) -> Mat<f64> {
