@@ -12,6 +12,7 @@
 //! expected periodograms (3 modes x 12 frequencies, L = 4096); and the whole
 //! `ar_theory::moments` at n = 1000.
 
+use ar_benches::{explicit_map, refluxing_hybrid_step};
 use ar_core::stats::CovarianceStats;
 use ar_core::system::{
     ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme, System,
@@ -21,33 +22,6 @@ use ar_theory::{lyapunov, StructureFactor};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use faer::Mat;
 use std::time::Duration;
-
-fn hybrid(n: usize) -> ar_theory::LinearStep {
-    let grid = Grid::new(n, 1.0).unwrap();
-    let dx = grid.dx();
-    let sys = DiffusionSystem {
-        grid,
-        diffusion: 1.0,
-        left_density: 1000.0,
-        right_density: 500.0,
-        dt: 0.0125 * dx * dx,
-        layout: Layout {
-            particle: ParticleKind::LatticeWalkers,
-            continuum: ContinuumKind::Stochastic,
-            scheme: Scheme::Explicit,
-            particle_cells: 0..n / 2,
-            noisy_faces: None,
-            handshake: Fill::Poisson,
-            reservoir: Fill::Poisson,
-            coupling: Coupling::Reflux,
-            substeps: 2,
-        },
-        boundaries: Default::default(),
-        initial_density: None,
-        reactions: Default::default(),
-    };
-    ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()
-}
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("discrete_lyapunov");
@@ -65,7 +39,7 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("symmetric", n), &n, |b, _| {
             b.iter(|| lyapunov::discrete_symmetric(a.as_ref(), s.as_ref()).unwrap())
         });
-        let step = hybrid(n);
+        let step = refluxing_hybrid_step(n);
         g.bench_with_input(BenchmarkId::new("general", n), &n, |b, _| {
             b.iter(|| lyapunov::discrete_general(step.a.as_ref(), step.sigma.as_ref()).unwrap())
         });
@@ -199,14 +173,8 @@ fn lyapunov_scaling(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(5));
     let n = 1000;
-    let lam = 0.025;
-    let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
-        0 => 1.0 - 2.0 * lam,
-        1 => lam,
-        _ => 0.0,
-    });
-    let s = Mat::<f64>::identity(n, n);
-    let step = hybrid(n);
+    let (a, s) = explicit_map(n);
+    let step = refluxing_hybrid_step(n);
     for threads in [1usize, 2] {
         g.bench_with_input(
             BenchmarkId::new(format!("symmetric_{threads}_threads"), n),

@@ -112,3 +112,46 @@ pub fn scaling_hybrid(m: usize, kind: ScalingKind, per_cell: f64) -> DiffusionSy
         reactions: Default::default(),
     }
 }
+
+/// The one-step map of the explicit diffusion step at `lambda = 0.025` on `n` cells
+/// (tridiagonal, symmetric) and an identity noise covariance: the symmetric Lyapunov
+/// benches' input.
+pub fn explicit_map(n: usize) -> (faer::Mat<f64>, faer::Mat<f64>) {
+    let lam = 0.025;
+    let a = faer::Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
+        0 => 1.0 - 2.0 * lam,
+        1 => lam,
+        _ => 0.0,
+    });
+    (a, faer::Mat::identity(n, n))
+}
+
+/// The exact one-step map of a refluxing lattice hybrid on `n` cells (`K = 2`, walkers in
+/// the left half, reservoirs at 1000 and 500, `lambda = 0.0125` per particle step): the
+/// general (non-symmetric) Lyapunov benches' input.
+pub fn refluxing_hybrid_step(n: usize) -> ar_theory::LinearStep {
+    let grid = Grid::new(n, 1.0).unwrap();
+    let dx = grid.dx();
+    let sys = DiffusionSystem {
+        grid,
+        diffusion: 1.0,
+        left_density: 1000.0,
+        right_density: 500.0,
+        dt: 0.0125 * dx * dx,
+        layout: Layout {
+            particle: ParticleKind::LatticeWalkers,
+            continuum: ContinuumKind::Stochastic,
+            scheme: Scheme::Explicit,
+            particle_cells: 0..n / 2,
+            noisy_faces: None,
+            handshake: Fill::Poisson,
+            reservoir: Fill::Poisson,
+            coupling: Coupling::Reflux,
+            substeps: 2,
+        },
+        boundaries: Default::default(),
+        initial_density: None,
+        reactions: Default::default(),
+    };
+    ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()
+}

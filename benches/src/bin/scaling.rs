@@ -28,12 +28,9 @@
 //! `configs/perf/theory-m2000.toml` at `M` cells (lattice walkers in the left half,
 //! `rho = 1000`), to set beside the measured peak of `arsim theory`.
 
-use ar_benches::{scaling_hybrid, ScalingKind};
+use ar_benches::{explicit_map, refluxing_hybrid_step, scaling_hybrid, ScalingKind};
 use ar_core::stats::CovarianceStats;
-use ar_core::system::{ContinuumKind, Coupling, DiffusionSystem, Layout, ParticleKind, Scheme};
-use ar_core::{Fill, Grid};
 use ar_coupling::{diffusion::DiffusionRun, Simulation, Streams};
-use faer::Mat;
 use std::time::{Duration, Instant};
 
 /// Bursts of about `BURST` each, for at most `BUDGET` or `MAX_BURSTS` bursts.
@@ -100,43 +97,6 @@ fn hybrid_row(kind: ScalingKind, m: usize, per_cell: f64) {
     );
 }
 
-fn explicit_map(n: usize) -> (Mat<f64>, Mat<f64>) {
-    let lam = 0.025;
-    let a = Mat::from_fn(n, n, |i, j| match i.abs_diff(j) {
-        0 => 1.0 - 2.0 * lam,
-        1 => lam,
-        _ => 0.0,
-    });
-    (a, Mat::identity(n, n))
-}
-
-fn refluxing_hybrid(n: usize) -> ar_theory::LinearStep {
-    let grid = Grid::new(n, 1.0).unwrap();
-    let dx = grid.dx();
-    let sys = DiffusionSystem {
-        grid,
-        diffusion: 1.0,
-        left_density: 1000.0,
-        right_density: 500.0,
-        dt: 0.0125 * dx * dx,
-        layout: Layout {
-            particle: ParticleKind::LatticeWalkers,
-            continuum: ContinuumKind::Stochastic,
-            scheme: Scheme::Explicit,
-            particle_cells: 0..n / 2,
-            noisy_faces: None,
-            handshake: Fill::Poisson,
-            reservoir: Fill::Poisson,
-            coupling: Coupling::Reflux,
-            substeps: 2,
-        },
-        boundaries: Default::default(),
-        initial_density: None,
-        reactions: Default::default(),
-    };
-    ar_theory::diffusion::diffusion(&sys).unwrap().step.unwrap()
-}
-
 /// User + system CPU seconds of this process so far.
 fn cpu_seconds() -> f64 {
     let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
@@ -161,7 +121,7 @@ fn eigen_cpu(a: faer::MatRef<'_, f64>) -> f64 {
 
 fn lyapunov_row(n: usize) {
     let (a, s) = explicit_map(n);
-    let step = refluxing_hybrid(n);
+    let step = refluxing_hybrid_step(n);
     for threads in [1, 2] {
         for (path, a, s) in [
             ("symmetric", a.as_ref(), s.as_ref()),
