@@ -1,44 +1,11 @@
 //! The CLI as a user meets it: bad input is refused with one line and exit code 2 and no
 //! output; runs write the files of docs/user-guide.md; results do not depend on the thread count.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{arsim, run_ok, write_config, BASE};
 
-const BASE: &str = r#"
-[grid]
-cells = 8
-length = 1.0
-[physics]
-model = "diffusion"
-diffusion = 1.0
-left_density = 400.0
-right_density = 800.0
-[method]
-particle = "lattice-walkers"
-continuum = "stochastic"
-interface = 4
-[time]
-dt_fraction = 0.05
-steps = 4000
-burn_in = 100
-sample_every = 2
-[run]
-seed = 5
-replicas = 3
-"#;
-
-fn arsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arsim"))
-        .args(args)
-        .output()
-        .expect("run arsim")
-}
-
-fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use std::path::Path;
+use std::process::Command;
 
 fn refused(text: &str, key: &str) {
     let tmp = tempfile::tempdir().unwrap();
@@ -349,15 +316,6 @@ fn every_shipped_config_passes_check() {
         }
     }
     assert!(n >= 1);
-}
-
-fn run_ok(args: &[&str]) {
-    let o = arsim(args);
-    assert!(
-        o.status.success(),
-        "arsim {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 const RESULT_FILES: [&str; 3] = ["density.csv", "density_cov.csv", "density_cov.npy"];

@@ -7,29 +7,12 @@ use ar_cli::config;
 use ar_cli::plan::{run_plan, RunOverrides};
 use proptest::prelude::*;
 
-const BASE: &str = r#"[grid]
-cells = 8
-length = 1.0
-[physics]
-model = "diffusion"
-diffusion = 1.0
-left_density = 400.0
-right_density = 800.0
-[method]
-particle = "lattice-walkers"
-continuum = "stochastic"
-interface = 4
-[time]
-dt_fraction = 0.05
-steps = 4000
-burn_in = 100
-sample_every = 2
-[run]
-seed = 5
-replicas = 3
-[measure]
-lags = [1, 2]
-"#;
+mod common;
+
+/// [`common::BASE`] with two lags, so the mutations reach `[measure]` too.
+fn base() -> String {
+    format!("{}[measure]\nlags = [1, 2]\n", common::BASE.trim_start())
+}
 
 /// Values of every kind a user might write where another was expected.
 const VALUES: &[&str] = &[
@@ -106,7 +89,8 @@ proptest! {
     fn generated_configs_never_panic_and_refuse_in_one_line(
         ops in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..4)
     ) {
-        let lines: Vec<&str> = BASE.lines().collect();
+        let base = base();
+        let lines: Vec<&str> = base.lines().collect();
         let text = mutate(&lines, &ops);
         match config::parse(&text) {
             Err(e) => one_line(&e.to_string()),

@@ -2,49 +2,12 @@
 //! in one folder, a failed write, edited checkpoints and shards. Every refusal is one line
 //! with exit code 2 and writes nothing.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+mod common;
+use common::{arsim, run_ok, write_config, BASE};
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BASE: &str = r#"
-[grid]
-cells = 8
-length = 1.0
-[physics]
-model = "diffusion"
-diffusion = 1.0
-left_density = 400.0
-right_density = 800.0
-[method]
-particle = "lattice-walkers"
-continuum = "stochastic"
-interface = 4
-[time]
-dt_fraction = 0.05
-steps = 4000
-burn_in = 100
-sample_every = 2
-[run]
-seed = 5
-replicas = 3
-"#;
-
-fn arsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arsim"))
-        .args(args)
-        .output()
-        .expect("run arsim")
-}
-
-fn run_ok(args: &[&str]) -> Output {
-    let o = arsim(args);
-    assert!(
-        o.status.success(),
-        "arsim {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
 
 /// Refused with exit code 2 and one line containing `needle`, never a panic.
 fn refused(args: &[&str], needle: &str) {
@@ -54,12 +17,6 @@ fn refused(args: &[&str], needle: &str) {
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
     assert!(err.contains(needle), "{needle:?} in {err}");
     assert!(!err.contains("panicked"), "{err}");
-}
-
-fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 fn s(p: &Path) -> &str {
