@@ -227,9 +227,7 @@ impl RunDir {
         files: &Files,
         extra: impl FnOnce(&Path) -> anyhow::Result<()>,
     ) -> anyhow::Result<()> {
-        let staging = Staging(self.dir.join(format!("{STAGING}{}", self.pid)));
-        std::fs::create_dir(&staging.0)
-            .with_context(|| format!("creating {}", staging.0.display()))?;
+        let staging = Staging::create(&self.dir)?;
         let fail_after = fail_after();
         for (i, (name, bytes)) in files.0.iter().enumerate() {
             let p = staging.0.join(name);
