@@ -14,14 +14,16 @@ use std::path::{Path, PathBuf};
 /// The checkpoint folder inside a run's output folder.
 pub const CHECKPOINT: &str = "checkpoint";
 
-/// Layout version of the saved replica states. 6: the large arrays of a state (batch
+/// Layout version of the saved replica states. 7: Gaussian walkers with a Poisson
+/// reservoir draw their joiners directly, so a state saved earlier would continue on
+/// another random stream; 6: the large arrays of a state (batch
 /// moments, buffered samples, lag rings) in `.npy` files listed by its JSON head
 /// ([`ar_driver::Checkpoints`]); 5: `meta.json` and every replica state
 /// record the run identifier ([`run_id`]); 4: states written by the run driver
 /// (`ar_driver`), which also record their run plan and a user observer; 3: one generic
 /// coupler (`Hybrid`) for both models; 2: the lattice walkers' hops-then-coins samplers and
 /// the train block without direction bits; 1: the first release.
-pub const CHECKPOINT_FORMAT: u32 = 6;
+pub const CHECKPOINT_FORMAT: u32 = 7;
 
 fn first_format() -> u32 {
     1

@@ -3,7 +3,7 @@
 /// Chi-square goodness of fit of `observed` against `expected` (same order), adjacent
 /// entries pooled until each expected count reaches 20 (the leftover joins the last).
 /// Threshold: the Wilson–Hilferty upper quantile at a false-positive rate of 1e-6 (z = 4.75).
-pub(super) fn assert_fits(observed: &[f64], expected: &[f64], what: &str) {
+pub(crate) fn assert_fits(observed: &[f64], expected: &[f64], what: &str) {
     let mut bins: Vec<(f64, f64)> = Vec::new();
     let (mut o, mut e) = (0.0, 0.0);
     for (&oi, &ei) in observed.iter().zip(expected) {

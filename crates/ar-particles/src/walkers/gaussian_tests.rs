@@ -142,7 +142,8 @@ fn empty_reservoirs_send_nothing() {
     assert_eq!(w.counts(), &[0; 4]);
 }
 
-/// Value stability (see the lattice test of the same name).
+/// Value stability (see the lattice test of the same name). The pins last changed when
+/// the Poisson bands began to draw their joiners directly (`gaussian/band.rs`).
 #[test]
 fn pinned_outputs_for_a_fixed_seed() {
     let mut rng = seed::stream(2024, 0, seed::Component::Particles);
@@ -166,11 +167,11 @@ fn pinned_outputs_for_a_fixed_seed() {
     assert_eq!(w.positions()[0].to_bits(), PINNED_FIRST);
 }
 
-const PINNED_COUNTS: &[u64] = &[32, 15, 19, 22, 13];
+const PINNED_COUNTS: &[u64] = &[37, 28, 14, 19, 13];
 const PINNED_CROSSINGS: Crossings<u64> = Crossings {
-    left_in: 54,
-    left_out: 34,
-    right_in: 11,
-    right_out: 4,
+    left_in: 62,
+    left_out: 29,
+    right_in: 9,
+    right_out: 5,
 };
-const PINNED_FIRST: u64 = 4_598_775_103_633_033_077;
+const PINNED_FIRST: u64 = 4_590_737_968_702_355_668;

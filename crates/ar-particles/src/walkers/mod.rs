@@ -11,7 +11,7 @@ pub(crate) use reactions::ReactionSamplers;
 pub(crate) use sampler::{heads, BinomialTable, FillSampler};
 
 #[cfg(test)]
-mod chi2;
+pub(crate) mod chi2;
 #[cfg(test)]
 mod gaussian_tests;
 #[cfg(test)]

@@ -31,6 +31,11 @@ impl FillSampler {
         }
     }
 
+    /// The fill rule.
+    pub(crate) fn fill(&self) -> Fill {
+        self.fill
+    }
+
     /// A count with mean `mean` by the fill rule (`0` for a mean that is not positive).
     #[inline]
     pub(crate) fn sample<R: Rng + ?Sized>(&mut self, mean: f64, rng: &mut R) -> u64 {
