@@ -25,7 +25,6 @@
 
 pub mod bounds;
 pub mod dynamics;
-pub mod dynamics_train;
 mod exclusion_run;
 pub mod fig3;
 mod lagged;
@@ -134,7 +133,7 @@ pub fn shipped_configs() -> Vec<Shipped> {
     let mut v = fig3::configs().to_vec();
     v.extend_from_slice(&train::configs());
     v.extend_from_slice(&dynamics::configs());
-    v.extend_from_slice(&dynamics_train::configs());
+    v.extend_from_slice(&dynamics::train_configs());
     v.extend_from_slice(&morphogen::configs());
     v.extend_from_slice(&periodic::configs());
     v.extend_from_slice(&tasep::configs());
@@ -259,7 +258,7 @@ pub fn figure(which: Figure, out: &Path, quick: bool) -> anyhow::Result<()> {
         Figure::Fig6 => train::fig6(dir, quick)?,
         Figure::Fig7 => train::fig7(dir, quick)?,
         Figure::Dynamics => dynamics::dynamics(dir, quick)?,
-        Figure::DynamicsTrain => dynamics_train::dynamics_train(dir, quick)?,
+        Figure::DynamicsTrain => dynamics::dynamics_train(dir, quick)?,
         Figure::Morphogen => morphogen::morphogen(dir, quick)?,
         Figure::Periodic => periodic::periodic(dir, quick)?,
         Figure::Tasep => tasep::tasep(dir, quick)?,
