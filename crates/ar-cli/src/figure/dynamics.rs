@@ -1,5 +1,5 @@
 //! The two dynamic-correlation figures, two descriptions (a `LagFigure`) of the one lag
-//! figure of `figure/lagged.rs`: pure particles, the stochastic hybrid and the deterministic
+//! figure in `figure/lagged/`: pure particles, the stochastic hybrid and the deterministic
 //! hybrid (particles in cells or trains 1..10), two-time correlations measured with
 //! batch-means errors and overlaid with the exact theory (see `docs/dynamics.md`).
 //!

@@ -12,8 +12,10 @@
 //!   deterministic hybrids, lattice walkers (exact theory) and Gaussian walkers (the
 //!   article's method, against stand-in theories).
 //! - [`train`]: Figures 6 and 7, velocity correlations of the train-model hybrids.
-//! - [`dynamics`]: two-time correlations `<d rho_i(t + k) d rho_j(t)>` of pure particles and
-//!   the stochastic and deterministic hybrids against the exact theory `A^k C`.
+//! - [`dynamics`]: two-time correlations of pure particles and the stochastic and
+//!   deterministic hybrids against exact theory, `<d rho_i(t + k) d rho_j(t)>` against
+//!   `A^k C` (`dynamics`) and the train velocities against `J A^k C J^T`
+//!   (`dynamics-train`): two descriptions of one lag figure.
 //! - [`morphogen`]: a source reservoir, a wall and degradation: mean,
 //!   variance/mean and a covariance row of pure particles and both hybrids.
 //! - [`periodic`]: a particle patch in a periodic domain: variance/mean of lattice and
@@ -235,8 +237,8 @@ impl Ran {
 ///   (`fig3_<walkers>_<hybrid>.csv`: `cell,x,region,var_norm,var_norm_err,theory_norm`...)
 ///   and `fig3_summary.json`;
 /// - `fig6`, `fig7`: see [`train`];
-/// - `dynamics`: `dynamics.{png,svg}`, `dynamics.csv`, `dynamics_theory.csv` and
-///   `dynamics_summary.json`, see [`dynamics`];
+/// - `dynamics`, `dynamics-train`: `STEM.{png,svg}`, `STEM.csv`, `STEM_theory.csv` and
+///   `STEM_summary.json` with `STEM` = `dynamics` or `dynamics_train`, see [`dynamics`];
 /// - `morphogen`, `periodic`: `NAME.{png,svg}`, one CSV per run and `NAME_summary.json`,
 ///   see [`morphogen`] and [`periodic`];
 /// - `tasep`, `shock`: `NAME.{png,svg}`, `NAME.csv` and `NAME_summary.json`, see
