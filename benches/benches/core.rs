@@ -41,6 +41,29 @@ fn covariance(c: &mut Criterion) {
     g.finish();
 }
 
+/// The blocked push at sizes where the block no longer fits in L2 (two 64-sample blocks a
+/// call): the column panels of the kernel.
+fn covariance_large(c: &mut Criterion) {
+    let mut g = c.benchmark_group("covariance_large");
+    g.sample_size(10);
+    for m in [2000usize, 5000] {
+        let mut rng = ar_core::seed::stream(1, 0, ar_core::seed::Component::Other(0));
+        let samples: Vec<Vec<f64>> = (0..128)
+            .map(|_| (0..m).map(|_| rng.random::<f64>()).collect())
+            .collect();
+        let mut stats = CovarianceStats::new(m, 1 << 30);
+        g.throughput(Throughput::Elements(samples.len() as u64));
+        g.bench_function(format!("blocked_push/{m}"), |b| {
+            b.iter(|| {
+                for x in &samples {
+                    stats.push(x);
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
 fn system(
     particle: ParticleKind,
     continuum: ContinuumKind,
@@ -137,5 +160,5 @@ fn hybrid_steps(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, covariance, hybrid_steps);
+criterion_group!(benches, covariance, covariance_large, hybrid_steps);
 criterion_main!(benches);

@@ -50,32 +50,52 @@ unsafe fn syrk_upper_avx2(x: &[f64], rows: usize, d: usize, c: &mut [f64], fold:
     syrk_upper_generic(x, rows, d, c, fold);
 }
 
+/// Columns of `c` per panel once a 64-row block (`64 d` doubles) outgrows L2: each 4-row
+/// strip sweeps the block's columns right of it, and beyond `d = 2048` (1 MiB of block)
+/// that sweep left the 2 MiB L2 of the measured machine. With panels of 1024 columns
+/// (512 KiB of block) every strip above a panel's right edge passes over the panel while it
+/// stays in L2: 25-40 % faster at `d = 5000` (docs/performance.md), no change at `d <= 2048`,
+/// which keep one panel. A multiple of 8, so the `4 x 8` tiles are the same as without
+/// panels; each entry is the same chain either way.
+const PANEL: usize = 1024;
+/// Widest `d` done as one panel.
+const ONE_PANEL: usize = 2048;
+
 #[inline(always)]
 fn syrk_upper_generic(x: &[f64], rows: usize, d: usize, c: &mut [f64], fold: &Fold) {
-    let mut i0 = 0;
-    while i0 < d {
-        let mi = (d - i0).min(4);
-        let mut j0 = i0 - i0 % 8;
-        while j0 < d {
-            let mj = (d - j0).min(8);
-            match (mi, mj) {
-                (4, 8) => tile::<4, 8>(x, rows, d, i0, j0, c, fold),
-                (4, 4) => tile::<4, 4>(x, rows, d, i0, j0, c, fold),
-                _ => {
-                    for i in i0..i0 + mi {
-                        for j in j0..j0 + mj {
-                            let mut acc = 0.0f64;
-                            for r in 0..rows {
-                                acc = x[r * d + i].mul_add(x[r * d + j], acc);
+    let mut p0 = 0;
+    while p0 < d {
+        let p1 = if d <= ONE_PANEL {
+            d
+        } else {
+            (p0 + PANEL).min(d)
+        };
+        let mut i0 = 0;
+        while i0 < p1 {
+            let mi = (d - i0).min(4);
+            let mut j0 = (i0 - i0 % 8).max(p0);
+            while j0 < p1 {
+                let mj = (p1 - j0).min(8);
+                match (mi, mj) {
+                    (4, 8) => tile::<4, 8>(x, rows, d, i0, j0, c, fold),
+                    (4, 4) => tile::<4, 4>(x, rows, d, i0, j0, c, fold),
+                    _ => {
+                        for i in i0..i0 + mi {
+                            for j in j0..j0 + mj {
+                                let mut acc = 0.0f64;
+                                for r in 0..rows {
+                                    acc = x[r * d + i].mul_add(x[r * d + j], acc);
+                                }
+                                fold.row(&mut c[i * d + j..i * d + j + 1], i, &[acc], j);
                             }
-                            fold.row(&mut c[i * d + j..i * d + j + 1], i, &[acc], j);
                         }
                     }
                 }
+                j0 += mj;
             }
-            j0 += mj;
+            i0 += mi;
         }
-        i0 += mi;
+        p0 = p1;
     }
 }
 

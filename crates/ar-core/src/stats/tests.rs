@@ -185,3 +185,47 @@ fn batch_error_of_iid_mean_is_about_sd_over_sqrt_n() {
     // With 50 batches the error estimate itself has a relative spread of 1/sqrt(98) ~ 10%.
     assert!((e / expect - 1.0).abs() < 0.5, "{e} vs {expect}");
 }
+
+/// Every entry of the upper triangle is the fused multiply-add chain over the rows in row
+/// order, bit for bit, with and without the column panels of `syrk_upper` (1024 columns
+/// beyond `d = 2048`: one panel, two and a ragged end) and with Chan's fold.
+#[test]
+fn panels_give_every_entry_its_chain() {
+    use super::kernel::{syrk_upper, Fold};
+    use rand::Rng;
+    let mut rng = crate::seed::stream(8, 0, crate::seed::Component::Other(0));
+    for d in [300usize, 2048, 2051] {
+        for rows in [64usize, 5] {
+            let x: Vec<f64> = (0..rows * d).map(|_| rng.random::<f64>() - 0.5).collect();
+            let delta: Vec<f64> = (0..d).map(|_| rng.random::<f64>()).collect();
+            let start: Vec<f64> = (0..d * d).map(|_| rng.random::<f64>()).collect();
+            for first in [true, false] {
+                let fold = Fold {
+                    w: 0.3,
+                    delta: &delta,
+                    first,
+                };
+                let mut c = start.clone();
+                syrk_upper(&x, rows, d, &mut c, &fold);
+                for i in 0..d {
+                    for j in i..d {
+                        let mut acc = 0.0f64;
+                        for r in 0..rows {
+                            acc = x[r * d + i].mul_add(x[r * d + j], acc);
+                        }
+                        let want = if first {
+                            acc
+                        } else {
+                            start[i * d + j] + (acc + 0.3 * delta[i] * delta[j])
+                        };
+                        assert_eq!(
+                            c[i * d + j].to_bits(),
+                            want.to_bits(),
+                            "d {d} rows {rows} first {first} ({i}, {j})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
