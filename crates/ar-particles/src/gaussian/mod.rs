@@ -292,7 +292,11 @@ impl GaussianWalkers {
             if !open[usize::from(right)] {
                 continue;
             }
-            let sampler = if right { &mut self.right } else { &mut self.left };
+            let sampler = if right {
+                &mut self.right
+            } else {
+                &mut self.left
+            };
             let mut band = Band {
                 sigma,
                 cells: self.band,

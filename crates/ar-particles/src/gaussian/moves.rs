@@ -161,4 +161,3 @@ pub(super) fn cell_index(x: f64, inv_dx: f64) -> usize {
     // loop.
     unsafe { y.to_int_unchecked::<i64>() as usize }
 }
-
