@@ -1,5 +1,6 @@
 use super::*;
 use ar_core::seed::{stream, Component};
+use ar_core::{Crossings, ParticleMethod, Side};
 use proptest::prelude::*;
 use rand::RngCore;
 
