@@ -79,171 +79,16 @@
 #[cfg(test)]
 mod tests;
 
+mod flux;
+mod params;
+
+pub use flux::{drift_mobility, face_mobility, godunov_mobility};
+pub use params::{DriftFlux, ExclusionPdeParams};
+
 use crate::SpdeError;
-use ar_core::normal::standard_normal;
 use ar_core::{ContinuumMethod, Edge};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-
-/// The face value of the drift `v u (1 - u)`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DriftFlux {
-    /// The central energy-conserving face value with its `1/S` mean correction,
-    /// [`drift_mobility`] (the default): no numerical diffusion. Stable for
-    /// `dt <= min(dx^2 / (2D), 2D / ((p - q)(1 + 2/(3S)))^2)`.
-    #[default]
-    Central,
-    /// Godunov's flux of `v u (1 - u)` (clamped `u`): the exact Riemann flux between the
-    /// two cells, monotone, with numerical diffusion of order `|v (1 - 2u)| dx / 2`. Stable
-    /// for `dt <= dx^2 / (2D + |p - q| dx)`. The noise still uses the central mobility.
-    Godunov,
-}
-
-/// Parameters of an exclusion-PDE block.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ExclusionPdeParams {
-    /// Number of cells.
-    pub cells: usize,
-    /// Sites per cell `S` (`dx = S`).
-    pub sites_per_cell: usize,
-    /// Right hop rate `p`.
-    pub right_rate: f64,
-    /// Left hop rate `q`.
-    pub left_rate: f64,
-    /// The continuum step `dt`.
-    pub dt: f64,
-    /// Noise flag of every local face `0..=cells` (length `cells + 1`). An end face whose
-    /// edge is a Transfer never carries noise; on a ring face `cells` is face `0`.
-    pub noisy: Vec<bool>,
-    /// A ring instead of an open block.
-    pub periodic: bool,
-    /// The face value of the drift.
-    #[serde(default)]
-    pub drift: DriftFlux,
-}
-
-impl ExclusionPdeParams {
-    /// An open block, every face noisy.
-    pub fn stochastic(cells: usize, sites_per_cell: usize, p: f64, q: f64, dt: f64) -> Self {
-        Self {
-            cells,
-            sites_per_cell,
-            right_rate: p,
-            left_rate: q,
-            dt,
-            noisy: vec![true; cells + 1],
-            periodic: false,
-            drift: DriftFlux::Central,
-        }
-    }
-
-    /// An open block without noise.
-    pub fn deterministic(cells: usize, sites_per_cell: usize, p: f64, q: f64, dt: f64) -> Self {
-        Self {
-            noisy: vec![false; cells + 1],
-            ..Self::stochastic(cells, sites_per_cell, p, q, dt)
-        }
-    }
-
-    /// `D = (p + q) / 2`.
-    pub fn diffusion(&self) -> f64 {
-        0.5 * (self.right_rate + self.left_rate)
-    }
-
-    /// `dx = S`.
-    pub fn dx(&self) -> f64 {
-        self.sites_per_cell as f64
-    }
-
-    /// `lambda = D dt / dx^2`.
-    pub fn lambda(&self) -> f64 {
-        self.diffusion() * self.dt / (self.dx() * self.dx())
-    }
-
-    /// The two stability bounds `(dx^2 / (2D), advective)`: central drift
-    /// `2D / ((p - q)(1 + 2/(3S)))^2`, Godunov drift `dx^2 / (2D + |p - q| dx)`; infinite
-    /// for `p = q`.
-    pub fn dt_bounds(&self) -> (f64, f64) {
-        let d = self.diffusion();
-        let v = (self.right_rate - self.left_rate).abs();
-        let dx = self.dx();
-        let advective = if v == 0.0 {
-            f64::INFINITY
-        } else {
-            match self.drift {
-                DriftFlux::Central => {
-                    let w = v * (1.0 + 2.0 / (3.0 * dx));
-                    2.0 * d / (w * w)
-                }
-                DriftFlux::Godunov => dx * dx / (2.0 * d + v * dx),
-            }
-        };
-        (dx * dx / (2.0 * d), advective)
-    }
-
-    /// The largest stable step, the smaller of [`Self::dt_bounds`].
-    pub fn dt_max(&self) -> f64 {
-        let (a, b) = self.dt_bounds();
-        a.min(b)
-    }
-
-    /// Check every parameter once.
-    ///
-    /// # Errors
-    /// [`SpdeError::NoCells`]; [`SpdeError::NotPositive`] for no sites per cell, both rates
-    /// zero, or a `dt` that is not positive and finite; [`SpdeError::NegativeRate`];
-    /// [`SpdeError::ExclusionUnstable`] above [`Self::dt_max`];
-    /// [`SpdeError::NoiseMaskLength`] unless `noisy.len() == cells + 1`.
-    pub fn validate(&self) -> Result<(), SpdeError> {
-        if self.cells == 0 {
-            return Err(SpdeError::NoCells);
-        }
-        if self.sites_per_cell == 0 {
-            return Err(SpdeError::NotPositive {
-                key: "sites_per_cell",
-                value: 0.0,
-            });
-        }
-        for (key, value) in [
-            ("right_rate", self.right_rate),
-            ("left_rate", self.left_rate),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(SpdeError::NegativeRate { key, value });
-            }
-        }
-        if self.right_rate + self.left_rate <= 0.0 {
-            return Err(SpdeError::NotPositive {
-                key: "right_rate + left_rate",
-                value: 0.0,
-            });
-        }
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(SpdeError::NotPositive {
-                key: "dt",
-                value: self.dt,
-            });
-        }
-        let (diffusive, advective) = self.dt_bounds();
-        let dt_max = diffusive.min(advective);
-        if self.dt > dt_max {
-            return Err(SpdeError::ExclusionUnstable {
-                dt: self.dt,
-                dt_max,
-                diffusive,
-                advective,
-            });
-        }
-        if self.noisy.len() != self.cells + 1 {
-            return Err(SpdeError::NoiseMaskLength {
-                cells: self.cells,
-                got: self.noisy.len(),
-            });
-        }
-        Ok(())
-    }
-}
 
 /// Coefficients of the step, from validated parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -271,48 +116,6 @@ impl Coeffs {
             amp: (2.0 * fick).sqrt(),
             inv_s: 1.0 / p.dx(),
         }
-    }
-}
-
-/// The noise's face mobility `sigma = [c_a (1 - c_b) + c_b (1 - c_a)] / 2` with clamped `c`.
-#[inline(always)]
-pub fn face_mobility(a: f64, b: f64) -> f64 {
-    let (ca, cb) = (a.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
-    0.5 * (ca + cb) - ca * cb
-}
-
-/// The drift's central face value
-/// `m = (c_a + c_b)/2 - (c_a^2 + c_a c_b + c_b^2)/3 + w sigma` with clamped `c` and
-/// `sigma` = [`face_mobility`]; the mean correction `w` is `(Var a + Var b)/(3 sigma)` at
-/// local equilibrium: `2/(3S)` on a noisy interior face, `1/(3S)` on a noisy face next to a
-/// reservoir cell (which does not fluctuate), `0` on a face without noise (module page).
-#[inline(always)]
-pub fn drift_mobility(a: f64, b: f64, w: f64) -> f64 {
-    let (ca, cb) = (a.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
-    let sigma = 0.5 * (ca + cb) - ca * cb;
-    0.5 * (ca + cb) - (ca * ca + ca * cb + cb * cb) / 3.0 + w * sigma
-}
-
-/// Godunov's flux of `g(u) = u (1 - u)` times the sign of the drift `v`, per unit `|v|`:
-/// between cells `a` and `b` (clamped) it is `min g` over `[a, b]` if `a <= b` and `max g`
-/// over `[b, a]` otherwise, for `v > 0` (`g` concave, so the Riemann fan picks the
-/// sonic point `1/2` when it lies inside a rarefaction); for `v < 0` the same with `-g`.
-#[inline(always)]
-pub fn godunov_mobility(a: f64, b: f64, v_positive: bool) -> f64 {
-    let g = |u: f64| u * (1.0 - u);
-    let (a, b) = (a.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
-    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-    let ends = (g(a), g(b));
-    let inside = lo <= 0.5 && 0.5 <= hi;
-    // v > 0: min of g over [a, b] (a <= b), max over [b, a] (a > b). v < 0 mirrors it:
-    // the flux of v g is v (max g) for a <= b and v (min g) for a > b.
-    let take_min = (a <= b) == v_positive;
-    if take_min {
-        ends.0.min(ends.1)
-    } else if inside {
-        0.25
-    } else {
-        ends.0.max(ends.1)
     }
 }
 
@@ -443,26 +246,6 @@ impl ExclusionPde {
     pub fn overfull_events(&self) -> u64 {
         self.overfull
     }
-
-    /// The transfer across a face between occupations `a` and `b`, with a fresh normal if
-    /// the face is noisy; `sides` of them fluctuate (2, or 1 next to a reservoir cell).
-    #[inline(always)]
-    fn face<R: Rng + ?Sized>(&self, a: f64, b: f64, sides: f64, noisy: bool, rng: &mut R) -> f64 {
-        let k = &self.coeffs;
-        let sigma = face_mobility(a, b);
-        let drift = if k.godunov {
-            godunov_mobility(a, b, k.drift > 0.0)
-        } else {
-            let w = if noisy { sides * k.inv_s / 3.0 } else { 0.0 };
-            drift_mobility(a, b, w)
-        };
-        let mut f = k.drift * drift + k.fick * (a - b);
-        if noisy {
-            f += k.amp * sigma.sqrt() * standard_normal(rng);
-        }
-        f
-    }
-
     /// One step of `dt` with `left` and `right` beyond the end faces (ignored on a ring).
     /// Returns the masses that entered through the left and right end faces (negative:
     /// left), so that `mass' - mass = left + right` to round-off (a ring returns the seam's

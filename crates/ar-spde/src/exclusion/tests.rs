@@ -1,4 +1,5 @@
 use super::*;
+use ar_core::normal::standard_normal;
 use ar_core::seed::{stream, Component, SimRng};
 use proptest::prelude::*;
 use rand::RngCore;
