@@ -54,3 +54,34 @@ pub fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// `arsim run` and `arsim check` of the config `text` are refused with exit code 2 and one
+/// line naming `key`, never a panic, and write no output.
+pub fn refused(text: &str, key: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), "bad.toml", text);
+    let out = tmp.path().join("out");
+    let o = arsim(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "exit code for {key}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(key), "message names {key}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists(), "no output written for {key}");
+    let c = arsim(&["check", cfg.to_str().unwrap()]);
+    assert_eq!(c.status.code(), Some(2), "check also refuses {key}");
+}
+
+/// The result files that must agree bit for bit between two runs of one config.
+pub const RESULT_FILES: [&str; 3] = ["density.csv", "density_cov.csv", "density_cov.npy"];
+
+/// The result files of the run folders `a` and `b` are identical.
+pub fn same_results(a: &Path, b: &Path) {
+    for f in RESULT_FILES {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
