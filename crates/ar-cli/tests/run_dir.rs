@@ -3,21 +3,11 @@
 //! with exit code 2 and writes nothing.
 
 mod common;
-use common::{arsim, run_ok, write_config, BASE};
+use common::{refused_args as refused, run_ok, same_results, write_config, BASE};
 
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// Refused with exit code 2 and one line containing `needle`, never a panic.
-fn refused(args: &[&str], needle: &str) {
-    let o = arsim(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "arsim {args:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(needle), "{needle:?} in {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -30,16 +20,6 @@ fn names(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-fn same_results(a: &Path, b: &Path) {
-    for f in ["density.csv", "density_cov.csv", "density_cov.npy"] {
-        assert_eq!(
-            std::fs::read(a.join(f)).unwrap(),
-            std::fs::read(b.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
 }
 
 fn spawn_long(cfg: &Path, out: &Path) -> Child {

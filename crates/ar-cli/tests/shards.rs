@@ -1,7 +1,7 @@
 //! Shards: merged shards equal one run, and bad shard sets are refused.
 
 mod common;
-use common::{arsim, run_ok, same_results, write_config, BASE};
+use common::{refused_args as refused, run_ok, same_results, write_config, BASE};
 
 #[test]
 fn merged_shards_equal_one_run_and_bad_shard_sets_are_refused() {
@@ -46,13 +46,6 @@ fn merged_shards_equal_one_run_and_bad_shard_sets_are_refused() {
             .unwrap();
     assert_eq!(s["replicas"], serde_json::json!([0, 3]));
 
-    let refused = |args: &[&str], needle: &str| {
-        let o = arsim(args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(err.contains(needle), "{needle}: {err}");
-    };
     // Overlap.
     refused(
         &[

@@ -55,18 +55,27 @@ pub fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// `arsim ARGS` is refused with exit code 2 and one line containing `needle`, never a
+/// panic.
+pub fn refused_args(args: &[&str], needle: &str) {
+    let o = arsim(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "arsim {args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{needle:?} in {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
 /// `arsim run` and `arsim check` of the config `text` are refused with exit code 2 and one
 /// line naming `key`, never a panic, and write no output.
 pub fn refused(text: &str, key: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_config(tmp.path(), "bad.toml", text);
     let out = tmp.path().join("out");
-    let o = arsim(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "exit code for {key}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(key), "message names {key}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
+    refused_args(
+        &["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        key,
+    );
     assert!(!out.exists(), "no output written for {key}");
     let c = arsim(&["check", cfg.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(2), "check also refuses {key}");
