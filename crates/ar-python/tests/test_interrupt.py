@@ -13,6 +13,16 @@ import arsim
 from conftest import same_bits
 
 
+@pytest.fixture(autouse=True)
+def sigint_raises():
+    """These tests send SIGINT to their own process. Python leaves SIGINT ignored when it
+    starts ignored (a background job of a non-interactive shell), so make it raise
+    KeyboardInterrupt here, as in an interactive session, and restore it afterwards."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def test_sigint_stops_a_long_run(diffusion):
     # Far longer than any test run: 3 replicas of 10^12 steps each.
     diffusion["time"]["steps"] = 10**12
