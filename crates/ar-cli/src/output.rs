@@ -50,12 +50,12 @@ impl Files {
 }
 
 /// Write `bytes` to `path` through a temporary file in the same folder and a rename (the
-/// driver's [`ar_driver::write_atomic`], which also writes the checkpoints).
+/// [`ar_core::file::write_atomic`], which also writes the checkpoints and the plots).
 ///
 /// # Errors
 /// The file that could not be written or renamed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    Ok(ar_driver::write_atomic(path, bytes)?)
+    Ok(ar_core::file::write_atomic(path, bytes)?)
 }
 
 /// One row of a profile file (`density.csv`, `velocity.csv`).

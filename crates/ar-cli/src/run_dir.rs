@@ -353,7 +353,7 @@ pub(crate) fn file_name(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// `.NAME.tmp-PID[.ext]`, written by [`ar_driver::write_atomic`] and the plot writer.
+/// `.NAME.tmp-PID[.ext]`, written by [`ar_core::file::write_atomic`] and the plot writer.
 fn is_temporary(n: &str) -> bool {
     n.starts_with('.') && n.contains(".tmp-")
 }

@@ -13,6 +13,7 @@
 //!   generic over the [`Conserved`] quantity (`f64` mass, or [`MassMomentum`] for trains);
 //! - [`stats`]: online means and full covariances, mergeable, with batch-means errors;
 //! - [`npy`]: their large arrays as `.npy` files beside a JSON document, bit for bit;
+//! - [`file`](mod@file): whole-file writes through a temporary file and a rename;
 //! - [`seed`]: the portable generator and the per-replica, per-component streams;
 //! - [`system`]: the validated description of a whole system, which the coupler builds a
 //!   simulation from and the theory builds the exact moments from.
@@ -21,17 +22,18 @@
 //!
 //! ```text
 //!                        ar-core   grid, fills, method traits, statistics, seeds, System
-//!                   ┌───────┼──────────────┬──────────────┐
-//!              ar-particles          ar-spde          ar-theory     exact moments of a System
-//!           walkers, trains,    diffusion PDE,      (no simulator: it is the referee)
-//!           exclusion           train continuum            │
-//!                   └───────┬──────────┘                   │
-//!                      ar-coupling    Hybrid<P, C>: the one coupler, books, SystemRun
-//!                           │                              │
-//!                      ar-driver      replicas, observers, checkpoints, interrupts, health
-//!                           ├──────────────────┐           │
-//!                           │               ar-plot        │   PNG/SVG of run folders, panels
-//!                           └─────────┬────────┴───────────┘
+//!                   ┌───────┼──────────────┬──────────────┬───────────────┐
+//!              ar-particles          ar-spde          ar-theory        ar-plot
+//!           walkers, trains,    diffusion PDE,      exact moments    PNG/SVG of run
+//!           exclusion           train continuum     of a System      folders, panels
+//!                   └───────┬──────────┘            (no simulator:        │
+//!                      ar-coupling                   the referee)         │
+//!             Hybrid<P, C>: the one coupler,               │              │
+//!             books, SystemRun                             │              │
+//!                           │                              │              │
+//!                      ar-driver      replicas, observers, │              │
+//!                           │         checkpoints, health  │              │
+//!                           └─────────────┬────────────────┴──────────────┘
 //!                  ar-cli (arsim) and ar-python (import arsim): front ends that translate
 //! ```
 //!
@@ -55,6 +57,7 @@
 pub mod boundary;
 mod error;
 pub mod exp;
+pub mod file;
 mod fill;
 pub mod grid;
 mod lagged;

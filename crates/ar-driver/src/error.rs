@@ -148,3 +148,13 @@ pub enum DriverError {
     #[error("interrupted before the run finished")]
     Interrupted,
 }
+
+impl From<ar_core::file::FileError> for DriverError {
+    fn from(e: ar_core::file::FileError) -> Self {
+        DriverError::Io {
+            action: e.action,
+            path: e.path,
+            source: e.source,
+        }
+    }
+}

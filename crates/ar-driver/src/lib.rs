@@ -86,7 +86,7 @@ mod plan;
 mod replica;
 mod stats;
 
-pub use checkpoint::{read_state_arrays, write_atomic, Checkpoints, SaveEvery};
+pub use checkpoint::{read_state_arrays, Checkpoints, SaveEvery};
 pub use driver::{Driver, Finished, Outcome};
 pub use error::DriverError;
 pub use observer::{Observation, Observer, Setup};

@@ -1,10 +1,11 @@
 //! One replica between two steps: its state, its loop, its checkpoint file.
 
-use crate::checkpoint::{read_state_arrays, write_atomic, Checkpoints, SaveEvery};
+use crate::checkpoint::{read_state_arrays, Checkpoints, SaveEvery};
 use crate::observer::{Observation, Observer, Setup};
 use crate::plan::PlanKey;
 use crate::stats::{Builtin, RunResult};
 use crate::{DriverError, Plan};
+use ar_core::file::write_atomic;
 use ar_core::npy::{self, ArrayFile};
 use ar_coupling::{Simulation, Streams};
 use serde::de::DeserializeOwned;

@@ -8,7 +8,7 @@
 use super::font::PngText;
 use super::{heat, xy};
 use anyhow::{anyhow, Context};
-use ar_driver::write_atomic;
+use ar_core::file::write_atomic;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
