@@ -5,26 +5,13 @@
 use super::{Band, LANES};
 use crate::walkers::chi2::assert_fits;
 use crate::walkers::FillSampler;
-use ar_core::normal::standard_normal;
+use ar_core::normal::{erf, standard_normal};
 use ar_core::{seed, Fill};
 use std::f64::consts::{PI, SQRT_2};
 
-/// `Q(t) = P(N > t)` to about `1e-16` absolute for `t >= 0`: `(1 - erf(t / sqrt 2)) / 2`
-/// by erf's positive series (no cancellation inside the sum) up to `t = 8`, 0 beyond
-/// (`Q(8) < 7e-16`).
+/// `Q(t) = P(N > t) = (1 - erf(t / sqrt 2)) / 2`, to about `1e-16` absolute.
 fn upper(t: f64) -> f64 {
-    assert!(t >= 0.0);
-    if t > 8.0 {
-        return 0.0;
-    }
-    let x = t / SQRT_2;
-    let (mut term, mut sum, mut n) = (x, x, 0.0);
-    while term > 1e-18 * sum {
-        n += 1.0;
-        term *= 2.0 * x * x / (2.0 * n + 1.0);
-        sum += term;
-    }
-    0.5 * (1.0 - 2.0 / PI.sqrt() * (-x * x).exp() * sum)
+    0.5 * (1.0 - erf(t / SQRT_2))
 }
 
 /// `G(t) = int_t^inf Q = phi(t) - t Q(t)`.

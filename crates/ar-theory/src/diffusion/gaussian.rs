@@ -15,31 +15,8 @@
 //! extrapolated one `O(h^4)`). The reported residual is the estimated discretisation error
 //! `max |A_h - A_{h/2}| / 3 / max |mean|` of the unextrapolated finer answer.
 
+use ar_core::normal::erf;
 use std::f64::consts::PI;
-
-/// `erf(x)` to about `1e-16` absolute: the series `2/sqrt(pi) e^{-x^2} sum 2^n x^{2n+1} /
-/// (2n+1)!!` (positive terms, no cancellation) for `|x| <= 6`, `+-1` beyond (`erfc(6) <
-/// 3e-17`).
-pub fn erf(x: f64) -> f64 {
-    if x.is_nan() {
-        return f64::NAN;
-    }
-    if x.abs() > 6.0 {
-        return x.signum();
-    }
-    let x2 = x * x;
-    let (mut term, mut sum) = (x, x);
-    let mut n = 0.0;
-    loop {
-        n += 1.0;
-        term *= 2.0 * x2 / (2.0 * n + 1.0);
-        sum += term;
-        if term.abs() <= 1e-17 * sum.abs() {
-            break;
-        }
-    }
-    2.0 / PI.sqrt() * (-x2).exp() * sum
-}
 
 /// Standard normal distribution function `Phi(t) = (1 + erf(t / sqrt 2)) / 2`.
 fn cdf(t: f64) -> f64 {
@@ -177,16 +154,6 @@ pub(crate) fn gaussian_means(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn erf_values() {
-        // Reference values (Abramowitz & Stegun table 7.1 / high-precision).
-        assert!((erf(0.5) - 0.520_499_877_813_046_5).abs() < 1e-15);
-        assert!((erf(1.0) - 0.842_700_792_949_714_9).abs() < 1e-15);
-        assert!((erf(2.0) - 0.995_322_265_018_952_7).abs() < 1e-15);
-        assert!((erf(-3.0) + 0.999_977_909_503_001_4).abs() < 1e-15);
-        assert_eq!(erf(7.0), 1.0);
-    }
 
     #[test]
     fn equal_reservoirs_give_a_flat_profile() {

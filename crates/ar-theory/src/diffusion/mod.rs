@@ -47,7 +47,7 @@ mod gaussian;
 mod implicit_reflux;
 mod steps;
 
-pub use gaussian::erf;
+pub use ar_core::normal::erf;
 pub use steps::RoundedHandshake;
 
 use crate::affine::LinearStep;
